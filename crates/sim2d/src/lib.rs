@@ -1,0 +1,1 @@
+//! A 2D TurtleBot lidar simulator (see issue 3).
