@@ -2,9 +2,12 @@
 
 use pyo3::prelude::*;
 
+mod sim;
+
 #[pymodule]
 #[pyo3(name = "_core")]
 fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    sim::register(m)?;
     Ok(())
 }
