@@ -1,0 +1,35 @@
+"""Open a text log that may be gzip- or bzip2-compressed, recognised by its magic bytes."""
+
+from __future__ import annotations
+
+import bz2
+import gzip
+import io
+import os
+from typing import TextIO
+
+__all__ = ["open_text"]
+
+_GZIP_MAGIC = b"\x1f\x8b"
+_BZIP2_MAGIC = b"BZh"
+
+
+def open_text(path: str | os.PathLike[str]) -> TextIO:
+    """Open ``path`` for reading text, decompressing gzip or bzip2 transparently.
+
+    The format is decided by the first bytes of the file, not by its name, so a ``.clf`` that
+    is really bzip2 (or a ``.gz`` that is plain text) opens correctly. Undecodable bytes are
+    replaced rather than raising, so a stray byte in a comment cannot abort a long read.
+
+    Raises:
+        FileNotFoundError: ``path`` does not exist.
+    """
+    with open(path, "rb") as raw:
+        magic = raw.read(3)
+    if magic.startswith(_GZIP_MAGIC):
+        stream: io.BufferedIOBase = gzip.open(path, "rb")  # type: ignore[assignment]
+    elif magic.startswith(_BZIP2_MAGIC):
+        stream = bz2.open(path, "rb")  # type: ignore[assignment]
+    else:
+        stream = open(path, "rb")  # noqa: SIM115 - handed to TextIOWrapper, closed by caller
+    return io.TextIOWrapper(stream, encoding="utf-8", errors="replace", newline=None)

@@ -1,0 +1,504 @@
+"""CARMEN log files (``.clf``, plain, gzip or bzip2): read laser scans and odometry, write poses.
+
+The CARMEN robot toolkit's text log format is one message per line, the message name first and
+``ipc_timestamp ipc_hostname logger_timestamp`` last. The lines read here:
+
+- ``FLASER n r_1 … r_n x y θ odom_x odom_y odom_θ ipc_timestamp hostname logger_timestamp``:
+  the front laser. ``x y θ`` is the laser's pose, ``odom_*`` the robot's odometry pose; the
+  record's ``odom`` is the latter.
+- ``ROBOTLASER1 laser_type start_angle fov angular_resolution max_range accuracy
+  remission_mode n r_1 … r_n n_rem rem_1 … rem_m laser_x laser_y laser_θ robot_x robot_y
+  robot_θ tv rv forward_safety side_safety turn_axis ipc_timestamp hostname logger_timestamp``:
+  a laser with its own geometry; the mounting offset is ``robot⁻¹ ⊕ laser``.
+- ``ODOM x y θ tv rv accel ipc_timestamp …`` and ``TRUEPOS x y θ odom_x odom_y odom_θ
+  ipc_timestamp …``.
+- ``PARAM name value …``: all kept in :attr:`CarmenLog.params`; ``robot_frontlaser_offset``
+  (forward, m), ``robot_frontlaser_side_offset`` (left, m) and
+  ``robot_frontlaser_angular_offset`` (rad) set the FLASER mounting pose of the scans after it.
+
+Every other message type (``RLASER``, ``RAWLASER*``, ``SYNC``, ``NMEA-*``, …) and ``#`` comments
+are skipped; :attr:`CarmenLog.skipped` counts them by name.
+
+Choices this reader makes (the format itself leaves them open):
+
+**FLASER beam geometry.** FLASER carries no angles. ``n`` beams cover 180° starting at −90°:
+an odd ``n`` (181, 361) includes both ends (increment ``π/(n−1)``, last beam at +90°); an even
+``n`` (180, 360) is half-open (increment ``π/n``: 180 beams are −90°…+89° at 1°).
+
+**No return.** FLASER carries no maximum range either. Its no-return codes are 81.83 and 81.91 m
+(SICK error values) and, in the ACES log, exactly 50.0 m. The reader gives FLASER scans
+``range_max = 50.0`` m (:data:`FLASER_RANGE_MAX`, overridable): since a return is a range
+strictly below ``range_max``, all three codes become no-return while every genuine reading of
+an indoor SICK LMS (below 50 m) stays a return. ``range_min`` is 0, so a zero reading is no
+return too. ROBOTLASER1 uses its own ``max_range`` field as ``range_max``.
+
+**Out-of-order timestamps.** In ``intel.clf`` 631 FLASER lines carry an ipc timestamp earlier
+than the line before (by up to 0.9 s; the logger timestamps are the same jitter shifted by a
+constant). The poses are smooth in *file* order (509 m of odometry) and zig-zag in timestamp
+order (661 m): the lines are in the order they were measured and only the stamps are
+jittered. So the reader keeps file order and keeps every stamp exactly as written (the
+relations files refer to scans by these stamps, and corrected logs must echo them).
+:attr:`CarmenLog.out_of_order_scans` counts them, and :func:`monotone_stamps` gives a
+non-decreasing copy (running maximum) for consumers that need time to move forward.
+
+**Malformed lines** (too few numbers, non-numbers, a non-finite pose or stamp) raise
+:class:`ValueError` naming the file and line. With ``on_error="skip"`` they are skipped instead,
+counted in ``skipped["malformed"]`` and reported with one :class:`UserWarning`.
+
+The Intel Research Lab and ACES logs this was checked on come from the Freiburg SLAM evaluation
+pages (originally the Radish repository), CC-BY 3.0.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+
+from fusion_slam.eval._geometry import interpolate_poses, relative, wrap_angle
+from fusion_slam.io._compressed import open_text
+from fusion_slam.io.records import LaserScanRecord
+from fusion_slam.laser import LaserSpec
+
+__all__ = [
+    "FLASER_RANGE_MAX",
+    "CarmenLog",
+    "read_carmen",
+    "iter_carmen_scans",
+    "flaser_laser_spec",
+    "monotone_stamps",
+    "write_carmen_corrected",
+]
+
+FLASER_RANGE_MAX = 50.0
+"""Default ``range_max`` (metres) of FLASER scans: readings at or above it are no-return."""
+
+OnError = Literal["raise", "skip"]
+
+
+@dataclass
+class CarmenLog:
+    """The contents of a CARMEN log.
+
+    Attributes:
+        path: the file read.
+        scans: the laser scans (FLASER and ROBOTLASER1), in file order.
+        odometry: ODOM lines, shape (n, 4): ipc stamp s, x m, y m, theta rad, in file order.
+        truepos: TRUEPOS lines, shape (n, 4): ipc stamp s, true x m, y m, theta rad; ``None``
+            when the log has none.
+        params: every PARAM line, name → value text (the last one wins).
+        skipped: lines not used, by message name (``"#"`` for comments, ``"malformed"``).
+    """
+
+    path: Path
+    scans: list[LaserScanRecord]
+    odometry: np.ndarray
+    truepos: np.ndarray | None
+    params: dict[str, str]
+    skipped: dict[str, int] = field(default_factory=dict)
+
+    def scan_stamps(self) -> np.ndarray:
+        """The scans' ipc timestamps as written, seconds, shape (n,)."""
+        return np.array([s.stamp for s in self.scans], dtype=np.float64)
+
+    def scan_odometry(self) -> np.ndarray:
+        """The scans' odometry poses, shape (n, 3): x m, y m, theta rad."""
+        return np.array([s.odom for s in self.scans], dtype=np.float64).reshape(-1, 3)
+
+    @property
+    def out_of_order_scans(self) -> int:
+        """How many scans have a stamp earlier than the scan before them in the file."""
+        stamps = self.scan_stamps()
+        return int(np.count_nonzero(np.diff(stamps) < 0))
+
+
+def flaser_laser_spec(
+    count: int,
+    *,
+    range_max: float = FLASER_RANGE_MAX,
+    offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
+) -> LaserSpec:
+    """The beam geometry of a FLASER scan with ``count`` beams over 180° (see module docs).
+
+    Odd ``count``: −90°…+90° inclusive; even ``count``: −90° up to one increment short of +90°.
+    """
+    if count < 1:
+        raise ValueError(f"FLASER scan needs at least one beam, got {count}")
+    if count == 1:
+        increment = math.pi
+    elif count % 2 == 1:
+        increment = math.pi / (count - 1)
+    else:
+        increment = math.pi / count
+    return LaserSpec(
+        angle_min=-math.pi / 2.0,
+        angle_increment=increment,
+        count=count,
+        range_min=0.0,
+        range_max=range_max,
+        offset=offset,
+    )
+
+
+def monotone_stamps(stamps: Sequence[float] | np.ndarray) -> np.ndarray:
+    """A non-decreasing copy of ``stamps`` (seconds): each one raised to the running maximum.
+
+    Causal (it can be applied while streaming) and the identity on an ordered log.
+    """
+    arr = np.asarray(stamps, dtype=np.float64)
+    if arr.ndim != 1:
+        raise ValueError(f"stamps must be one-dimensional, got shape {arr.shape}")
+    return np.maximum.accumulate(arr) if arr.size else arr.copy()
+
+
+class _MalformedLine(ValueError):
+    pass
+
+
+class _Parser:
+    """Turns log lines into messages, keeping the PARAM state that later lines depend on."""
+
+    def __init__(self, path: Path, flaser_range_max: float, on_error: OnError) -> None:
+        if on_error not in ("raise", "skip"):
+            raise ValueError(f"on_error must be 'raise' or 'skip', got {on_error!r}")
+        if not (math.isfinite(flaser_range_max) and flaser_range_max > 0.0):
+            raise ValueError(
+                f"flaser_range_max must be a positive number of metres, got {flaser_range_max}"
+            )
+        self.path = path
+        self.flaser_range_max = float(flaser_range_max)
+        self.on_error = on_error
+        self.params: dict[str, str] = {}
+        self.skipped: dict[str, int] = {}
+        self._flaser_offset = [0.0, 0.0, 0.0]
+        self._flaser_specs: dict[int, LaserSpec] = {}
+
+    def messages(self) -> Iterator[tuple[str, object]]:
+        """Yield ``(kind, value)``: ``("scan", LaserScanRecord)``, ``("odom", row)``,
+        ``("truepos", row)``; PARAM lines only update state."""
+        with open_text(self.path) as stream:
+            for lineno, line in enumerate(stream, start=1):
+                tokens = line.split()
+                if not tokens:
+                    continue
+                name = tokens[0]
+                if name.startswith("#"):
+                    self._count("#")
+                    continue
+                handler = self._handlers.get(name)
+                if handler is None:
+                    self._count(name)
+                    continue
+                try:
+                    message = handler(self, tokens)
+                except _MalformedLine as exc:
+                    if self.on_error == "raise":
+                        raise ValueError(
+                            f"{self.path}:{lineno}: malformed {name} line: {exc}"
+                        ) from None
+                    self._count("malformed")
+                    continue
+                if message is not None:
+                    yield message
+        bad = self.skipped.get("malformed", 0)
+        if bad:
+            warnings.warn(
+                f"{self.path}: skipped {bad} malformed line(s)", UserWarning, stacklevel=3
+            )
+
+    def _count(self, name: str) -> None:
+        self.skipped[name] = self.skipped.get(name, 0) + 1
+
+    # -- message handlers ------------------------------------------------------------------
+
+    def _param(self, tokens: list[str]) -> None:
+        if len(tokens) < 3:
+            raise _MalformedLine("expected 'PARAM name value [hostname timestamp]'")
+        name = tokens[1]
+        value_tokens = tokens[2:-2] if len(tokens) >= 5 else tokens[2:]
+        value = " ".join(value_tokens)
+        self.params[name] = value
+        slot = {
+            "robot_frontlaser_offset": 0,
+            "robot_frontlaser_side_offset": 1,
+            "robot_frontlaser_angular_offset": 2,
+        }.get(name)
+        if slot is not None:
+            number = _finite(value_tokens[0], f"{name} value")
+            self._flaser_offset[slot] = number
+            self._flaser_specs.clear()
+        return None
+
+    def _flaser(self, tokens: list[str]) -> tuple[str, object]:
+        count = _count_field(tokens, 1, "beam count")
+        end = 2 + count
+        if len(tokens) < end + 7:
+            raise _MalformedLine(
+                f"{count} beams need {end + 7} fields up to the ipc timestamp, got {len(tokens)}"
+            )
+        ranges = _floats(tokens[2:end], "range")
+        numbers = [_finite(t, "pose/timestamp") for t in tokens[end : end + 7]]
+        spec = self._flaser_specs.get(count)
+        if spec is None:
+            spec = flaser_laser_spec(
+                count, range_max=self.flaser_range_max, offset=tuple(self._flaser_offset)
+            )
+            self._flaser_specs[count] = spec
+        record = LaserScanRecord(
+            stamp=numbers[6], ranges=ranges, odom=tuple(numbers[3:6]), laser=spec
+        )
+        return ("scan", record)
+
+    def _robotlaser1(self, tokens: list[str]) -> tuple[str, object]:
+        if len(tokens) < 9:
+            raise _MalformedLine("too few fields before the beam count")
+        start_angle, fov, resolution, max_range = (
+            _finite(t, "laser geometry") for t in tokens[2:6]
+        )
+        count = _count_field(tokens, 8, "beam count")
+        end = 9 + count
+        ranges = _floats(tokens[9:end], "range") if len(tokens) >= end else None
+        if ranges is None or len(tokens) < end + 1:
+            raise _MalformedLine(f"{count} beams announced, line too short")
+        n_remissions = _count_field(tokens, end, "remission count")
+        tail = end + 1 + n_remissions
+        if len(tokens) < tail + 12:
+            raise _MalformedLine(
+                f"expected {tail + 12} fields up to the ipc timestamp, got {len(tokens)}"
+            )
+        numbers = [_finite(t, "pose/timestamp") for t in tokens[tail : tail + 12]]
+        laser_pose = np.array(numbers[0:3])
+        robot_pose = np.array(numbers[3:6])
+        stamp = numbers[11]
+        if resolution == 0.0:
+            if count < 2:
+                raise _MalformedLine("angular_resolution is 0 and cannot be derived from the fov")
+            resolution = fov / (count - 1)
+        if max_range <= 0.0:
+            raise _MalformedLine(f"max_range must be positive, got {max_range}")
+        offset = relative(robot_pose, laser_pose)
+        try:
+            spec = LaserSpec(
+                angle_min=float(wrap_angle(start_angle)),
+                angle_increment=resolution,
+                count=count,
+                range_min=0.0,
+                range_max=max_range,
+                offset=(float(offset[0]), float(offset[1]), float(offset[2])),
+            )
+        except (ValueError, TypeError) as exc:
+            raise _MalformedLine(str(exc)) from None
+        record = LaserScanRecord(
+            stamp=stamp, ranges=ranges, odom=tuple(robot_pose.tolist()), laser=spec
+        )
+        return ("scan", record)
+
+    def _odom(self, tokens: list[str]) -> tuple[str, object]:
+        if len(tokens) < 8:
+            raise _MalformedLine(
+                f"expected at least 8 fields up to the ipc timestamp, got {len(tokens)}"
+            )
+        x, y, theta = (_finite(t, "pose") for t in tokens[1:4])
+        stamp = _finite(tokens[7], "ipc timestamp")
+        return ("odom", (stamp, x, y, theta))
+
+    def _truepos(self, tokens: list[str]) -> tuple[str, object]:
+        if len(tokens) < 8:
+            raise _MalformedLine(
+                f"expected at least 8 fields up to the ipc timestamp, got {len(tokens)}"
+            )
+        x, y, theta = (_finite(t, "pose") for t in tokens[1:4])
+        stamp = _finite(tokens[7], "ipc timestamp")
+        return ("truepos", (stamp, x, y, theta))
+
+    _handlers = {
+        "PARAM": _param,
+        "FLASER": _flaser,
+        "ROBOTLASER1": _robotlaser1,
+        "ODOM": _odom,
+        "TRUEPOS": _truepos,
+    }
+
+
+def _finite(token: str, what: str) -> float:
+    try:
+        value = float(token)
+    except ValueError:
+        raise _MalformedLine(f"{what} {token!r} is not a number") from None
+    if not math.isfinite(value):
+        raise _MalformedLine(f"{what} {token!r} is not finite")
+    return value
+
+
+def _floats(tokens: list[str], what: str) -> np.ndarray:
+    try:
+        return np.array([float(t) for t in tokens], dtype=np.float32)
+    except ValueError:
+        bad = next(t for t in tokens if not _is_float(t))
+        raise _MalformedLine(f"{what} {bad!r} is not a number") from None
+
+
+def _is_float(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _count_field(tokens: list[str], index: int, what: str) -> int:
+    if len(tokens) <= index:
+        raise _MalformedLine(f"missing {what}")
+    try:
+        count = int(tokens[index])
+    except ValueError:
+        raise _MalformedLine(f"{what} {tokens[index]!r} is not an integer") from None
+    if count < 0:
+        raise _MalformedLine(f"{what} {count} is negative")
+    return count
+
+
+def iter_carmen_scans(
+    path: str | os.PathLike[str],
+    *,
+    flaser_range_max: float = FLASER_RANGE_MAX,
+    on_error: OnError = "raise",
+) -> Iterator[LaserScanRecord]:
+    """Stream the laser scans of a CARMEN log in file order, without holding the file in memory.
+
+    Same parsing as :func:`read_carmen`, but ``truth`` is always ``None`` (attaching TRUEPOS
+    needs the lines after a scan too).
+    """
+    parser = _Parser(Path(path), flaser_range_max, on_error)
+    for kind, value in parser.messages():
+        if kind == "scan":
+            assert isinstance(value, LaserScanRecord)
+            yield value
+
+
+def read_carmen(
+    path: str | os.PathLike[str],
+    *,
+    flaser_range_max: float = FLASER_RANGE_MAX,
+    on_error: OnError = "raise",
+) -> CarmenLog:
+    """Read a CARMEN log (plain, gzip or bzip2; detected from the file's first bytes).
+
+    Args:
+        path: the log file.
+        flaser_range_max: ``range_max`` (metres) given to FLASER scans; readings at or above it
+            are no-return. The default, 50 m, turns the codes 81.83/81.91/50.0 into no-return.
+        on_error: ``"raise"`` (default) raises :class:`ValueError` naming file and line on the
+            first malformed line; ``"skip"`` skips such lines, counts them in
+            ``skipped["malformed"]`` and warns once.
+
+    Returns:
+        The scans in file order with stamps as written (see the module docs about intel's
+        out-of-order stamps). When the log has TRUEPOS lines, each scan's ``truth`` is the
+        TRUEPOS pose interpolated at its stamp (``None`` outside the TRUEPOS time span).
+    """
+    parser = _Parser(Path(path), flaser_range_max, on_error)
+    scans: list[LaserScanRecord] = []
+    odometry: list[tuple[float, float, float, float]] = []
+    truepos: list[tuple[float, float, float, float]] = []
+    for kind, value in parser.messages():
+        if kind == "scan":
+            assert isinstance(value, LaserScanRecord)
+            scans.append(value)
+        elif kind == "odom":
+            odometry.append(value)  # type: ignore[arg-type]
+        else:
+            truepos.append(value)  # type: ignore[arg-type]
+    truth_array = np.array(truepos, dtype=np.float64).reshape(-1, 4) if truepos else None
+    if truth_array is not None and scans:
+        scans = _attach_truth(scans, truth_array)
+    return CarmenLog(
+        path=Path(path),
+        scans=scans,
+        odometry=np.array(odometry, dtype=np.float64).reshape(-1, 4),
+        truepos=truth_array,
+        params=parser.params,
+        skipped=parser.skipped,
+    )
+
+
+def _attach_truth(scans: list[LaserScanRecord], truepos: np.ndarray) -> list[LaserScanRecord]:
+    order = np.argsort(truepos[:, 0], kind="stable")
+    stamps = truepos[order, 0]
+    poses = truepos[order, 1:4]
+    scan_stamps = np.array([s.stamp for s in scans])
+    at_scans = interpolate_poses(stamps, poses, scan_stamps)
+    inside = (scan_stamps >= stamps[0]) & (scan_stamps <= stamps[-1])
+    return [
+        LaserScanRecord(
+            stamp=s.stamp,
+            ranges=s.ranges,
+            odom=s.odom,
+            laser=s.laser,
+            truth=tuple(at_scans[i].tolist()) if inside[i] else None,
+        )
+        for i, s in enumerate(scans)
+    ]
+
+
+def write_carmen_corrected(
+    path: str | os.PathLike[str],
+    stamps: Sequence[float] | np.ndarray,
+    poses: np.ndarray,
+    scans: Sequence[LaserScanRecord] | Sequence[np.ndarray],
+    *,
+    hostname: str = "fusion_slam",
+) -> None:
+    """Write a CARMEN log of corrected poses: one FLASER line per scan.
+
+    Each line carries the scan's ranges, the estimated robot pose in *both* pose triples and
+    the original ipc timestamp — what the Freiburg SLAM evaluation tools read. Non-finite
+    ranges are written as 0.0 (a no-return for any CARMEN reader).
+
+    Args:
+        path: output file (plain text).
+        stamps: ipc timestamps, seconds, shape (n,); written with microsecond precision.
+        poses: estimated robot poses, shape (n, 3): x m, y m, theta rad (wrapped on output).
+        scans: n scan records (their ``ranges`` are written) or n range arrays, metres.
+        hostname: the hostname field.
+    """
+    stamps_arr = np.asarray(stamps, dtype=np.float64)
+    poses_arr = np.asarray(poses, dtype=np.float64)
+    if stamps_arr.ndim != 1:
+        raise ValueError(f"stamps must have shape (n,), got {stamps_arr.shape}")
+    n = stamps_arr.size
+    if poses_arr.shape != (n, 3):
+        raise ValueError(
+            f"poses must have shape ({n}, 3) to match the stamps, got {poses_arr.shape}"
+        )
+    if len(scans) != n:
+        raise ValueError(f"need one scan per stamp: {n} stamps, {len(scans)} scans")
+    if not np.all(np.isfinite(poses_arr)) or not np.all(np.isfinite(stamps_arr)):
+        raise ValueError("poses and stamps must be finite")
+    if not hostname or any(c.isspace() for c in hostname):
+        raise ValueError(f"hostname must be one non-empty word, got {hostname!r}")
+    start = stamps_arr[0] if n else 0.0
+    with open(path, "w", encoding="utf-8") as out:
+        out.write("# corrected poses written by fusion_slam\n")
+        out.write(
+            "# FLASER num_readings [range_readings] x y theta odom_x odom_y odom_theta "
+            "ipc_timestamp ipc_hostname logger_timestamp\n"
+        )
+        for i in range(n):
+            scan = scans[i]
+            ranges = scan.ranges if isinstance(scan, LaserScanRecord) else np.asarray(scan)
+            ranges = np.where(np.isfinite(ranges), ranges, 0.0).ravel()
+            x, y = poses_arr[i, 0], poses_arr[i, 1]
+            theta = float(wrap_angle(poses_arr[i, 2]))
+            pose = f"{x:.6f} {y:.6f} {theta:.6f}"
+            range_text = " ".join(f"{r:.3f}" for r in ranges.tolist())
+            out.write(
+                f"FLASER {ranges.size} {range_text} {pose} {pose} "
+                f"{stamps_arr[i]:.6f} {hostname} {stamps_arr[i] - start:.6f}\n"
+            )
