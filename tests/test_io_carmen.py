@@ -1,0 +1,233 @@
+"""CARMEN log reading and corrected-log writing."""
+
+from __future__ import annotations
+
+import bz2
+import gzip
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from fusion_slam.io.carmen import (
+    FLASER_RANGE_MAX,
+    flaser_laser_spec,
+    iter_carmen_scans,
+    monotone_stamps,
+    read_carmen,
+    write_carmen_corrected,
+)
+from fusion_slam.io.records import LaserScanRecord
+
+RADISH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "radish"
+
+
+def radish_file(name: str) -> Path:
+    path = RADISH / name
+    if not path.is_file():
+        pytest.fail(f"test data {path} is missing: the shared/ folder must sit beside the clone")
+    return path
+
+
+def excerpt(name: str, lines: int, tmp_path: Path) -> Path:
+    """The first ``lines`` lines of a radish log, as a plain file."""
+    out = tmp_path / name.replace(".bz2", "")
+    with bz2.open(radish_file(name), "rt") as src, open(out, "w") as dst:
+        for _, line in zip(range(lines), src, strict=False):
+            dst.write(line)
+    return out
+
+
+def flaser_line(ranges: list[float], pose: tuple[float, float, float], stamp: float) -> str:
+    r = " ".join(f"{v:.2f}" for v in ranges)
+    p = " ".join(f"{v:.6f}" for v in pose)
+    return f"FLASER {len(ranges)} {r} {p} {p} {stamp:.6f} host {stamp - 100.0:.6f}\n"
+
+
+def test_intel_excerpt(tmp_path: Path) -> None:
+    log = read_carmen(excerpt("intel.clf.bz2", 40, tmp_path))
+    assert log.params["robot_frontlaser_offset"] == "0.0"
+    assert log.skipped["#"] == 9
+    assert len(log.scans) > 5
+    first = log.scans[0]
+    assert first.ranges.dtype == np.float32 and first.ranges.shape == (180,)
+    assert first.ranges[0] == pytest.approx(1.07)
+    assert first.stamp == pytest.approx(976052857.34, abs=0.1)
+    assert first.odom == pytest.approx((0.0, 0.0, -0.002458))
+    assert first.laser.count == 180
+    assert first.laser.angle_min == pytest.approx(-math.pi / 2)
+    assert math.degrees(first.laser.angle_max) == pytest.approx(89.0)
+    assert first.laser.range_max == FLASER_RANGE_MAX
+    assert log.odometry.shape[1] == 4 and log.odometry[0, 0] == pytest.approx(976052857.337284)
+    assert log.truepos is None
+
+
+def test_no_return_codes_are_not_returns() -> None:
+    spec = flaser_laser_spec(180)
+    ranges = np.array([81.83, 81.91, 50.0, 49.99, 0.0, 3.0] + [1.0] * 174, dtype=np.float32)
+    rec = LaserScanRecord(stamp=0.0, ranges=ranges, odom=(0, 0, 0), laser=spec)
+    assert rec.valid_mask()[:6].tolist() == [False, False, False, True, False, True]
+
+
+@pytest.mark.parametrize(
+    ("count", "last_deg", "step_deg"),
+    [(180, 89.0, 1.0), (181, 90.0, 1.0), (361, 90.0, 0.5), (360, 89.5, 0.5), (1, -90.0, 180.0)],
+)
+def test_flaser_geometry(count: int, last_deg: float, step_deg: float) -> None:
+    spec = flaser_laser_spec(count)
+    assert math.degrees(spec.angle_min) == pytest.approx(-90.0)
+    assert math.degrees(spec.angle_max) == pytest.approx(last_deg)
+    assert math.degrees(spec.angle_increment) == pytest.approx(step_deg)
+
+
+def test_param_offset_and_truepos(tmp_path: Path) -> None:
+    path = tmp_path / "offset.clf"
+    path.write_text(
+        "# comment\n"
+        "PARAM robot_frontlaser_offset 0.25 nohost 0\n"
+        "PARAM robot_frontlaser_side_offset -0.05 nohost 0\n"
+        "PARAM robot_frontlaser_angular_offset 0.1 nohost 0\n"
+        "TRUEPOS 1.0 2.0 0.0 0 0 0 10.0 host 0\n"
+        + flaser_line([1.0, 2.0, 3.0], (0.1, 0.2, 0.3), 10.5)
+        + "SOMETHING_NEW 1 2 3\n"
+        "TRUEPOS 2.0 4.0 1.0 0 0 0 11.0 host 1\n"
+        + flaser_line([1.0, 2.0, 3.0], (0.1, 0.2, 0.3), 12.0)
+    )
+    log = read_carmen(path)
+    assert log.scans[0].laser.offset == pytest.approx((0.25, -0.05, 0.1))
+    assert log.scans[0].laser.count == 3
+    assert math.degrees(log.scans[0].laser.angle_max) == pytest.approx(90.0)
+    assert log.scans[0].truth == pytest.approx((1.5, 3.0, 0.5))
+    assert log.scans[1].truth is None  # after the last TRUEPOS: no extrapolation
+    assert log.truepos is not None and log.truepos.shape == (2, 4)
+    assert log.skipped == {"#": 1, "SOMETHING_NEW": 1}
+
+
+def test_robotlaser1_negative_increment(tmp_path: Path) -> None:
+    ranges = [1.0, 2.0, 3.0, 81.9, 5.0]
+    remissions = [0.5] * 5
+    laser_pose = (1.0 + 0.2 * math.cos(0.5), 2.0 + 0.2 * math.sin(0.5), 0.5 + math.pi)
+    robot_pose = (1.0, 2.0, 0.5)
+    line = (
+        "ROBOTLASER1 0 1.570796 3.141593 -0.785398 81.9 0.01 0 5 "
+        + " ".join(map(str, ranges))
+        + " 5 "
+        + " ".join(map(str, remissions))
+        + " "
+        + " ".join(f"{v:.9f}" for v in laser_pose + robot_pose)
+        + " 0.3 0.1 0.5 0.2 0.0 123.456 host 1.0\n"
+    )
+    path = tmp_path / "rl.clf"
+    path.write_text(line)
+    (scan,) = read_carmen(path).scans
+    assert scan.laser.angle_min == pytest.approx(math.pi / 2)
+    assert scan.laser.angle_increment == pytest.approx(-math.pi / 4)
+    assert math.degrees(scan.laser.angle_max) == pytest.approx(-90.0, abs=1e-4)
+    assert scan.laser.range_max == pytest.approx(81.9)
+    assert scan.valid_mask().tolist() == [True, True, True, False, True]
+    assert scan.odom == pytest.approx(robot_pose)
+    x, y, yaw = scan.laser.offset
+    assert (x, y) == pytest.approx((0.2, 0.0), abs=1e-6)
+    assert abs(math.remainder(yaw - math.pi, 2 * math.pi)) < 1e-6
+    assert scan.stamp == pytest.approx(123.456)
+
+
+def test_full_circle_any_count(tmp_path: Path) -> None:
+    count = 720
+    inc = 2 * math.pi / count
+    rl = (
+        f"ROBOTLASER1 0 -3.141593 6.283185 {inc:.9f} 30 0.01 0 {count} "
+        + " ".join(["2.5"] * count)
+        + " 0 0 0 0 0 0 0 0 0 0 0 0 5.0 h 0\n"
+    )
+    path = tmp_path / "full.clf"
+    path.write_text(rl)
+    (scan,) = read_carmen(path).scans
+    assert scan.laser.count == count
+    assert (scan.laser.angle_max - scan.laser.angle_min) == pytest.approx(2 * math.pi - inc)
+
+
+@pytest.mark.parametrize("compress", ["gz", "bz2", "gz-named-clf"])
+def test_compressed_detected_by_magic(tmp_path: Path, compress: str) -> None:
+    text = flaser_line([1.0] * 180, (1, 2, 3), 5.0) + "ODOM 1 2 3 0 0 0 5.0 host 0\n"
+    if compress == "bz2":
+        path = tmp_path / "log.clf.bz2"
+        path.write_bytes(bz2.compress(text.encode()))
+    else:
+        path = tmp_path / ("log.clf" if compress == "gz-named-clf" else "log.clf.gz")
+        path.write_bytes(gzip.compress(text.encode()))
+    log = read_carmen(path)
+    assert len(log.scans) == 1 and log.odometry.tolist() == [[5.0, 1.0, 2.0, 3.0]]
+
+
+@pytest.mark.parametrize(
+    ("line", "message"),
+    [
+        ("FLASER 180 1.0 2.0 0 0 0 0 0 0 1.0 h 0\n", "180 beams need"),
+        ("FLASER 3 1.0 x 3.0 0 0 0 0 0 0 1.0 h 0\n", "'x' is not a number"),
+        ("FLASER 3 1.0 2.0 3.0 0 nan 0 0 0 0 1.0 h 0\n", "not finite"),
+        ("FLASER three 1.0\n", "not an integer"),
+        ("ODOM 1 2\n", "at least 8 fields"),
+        ("PARAM robot_frontlaser_offset abc h 0\n", "not a number"),
+    ],
+)
+def test_malformed_line_raises_with_location(tmp_path: Path, line: str, message: str) -> None:
+    path = tmp_path / "bad.clf"
+    path.write_text("# ok\n" + flaser_line([1.0, 2.0], (0, 0, 0), 1.0) + line)
+    with pytest.raises(ValueError, match=rf"bad\.clf:3: malformed .*{message}"):
+        read_carmen(path)
+
+
+def test_malformed_lines_can_be_skipped_and_counted(tmp_path: Path) -> None:
+    path = tmp_path / "bad.clf"
+    path.write_text(
+        flaser_line([1.0, 2.0], (0, 0, 0), 1.0)
+        + "FLASER 5 1 2\n"
+        + "ODOM 1 2\n"
+        + flaser_line([1.0, 2.0], (0, 0, 0), 2.0)
+    )
+    with pytest.warns(UserWarning, match="skipped 2 malformed"):
+        log = read_carmen(path, on_error="skip")
+    assert len(log.scans) == 2 and log.skipped["malformed"] == 2
+
+
+def test_out_of_order_stamps_keep_file_order(tmp_path: Path) -> None:
+    stamps = [1.0, 1.2, 1.9, 1.4, 1.6, 2.0]
+    path = tmp_path / "jitter.clf"
+    path.write_text("".join(flaser_line([1.0], (0.1 * i, 0, 0), t) for i, t in enumerate(stamps)))
+    log = read_carmen(path)
+    assert log.scan_stamps().tolist() == pytest.approx(stamps)  # as written
+    assert log.scan_odometry()[:, 0].tolist() == pytest.approx([0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+    assert log.out_of_order_scans == 1
+    assert monotone_stamps(log.scan_stamps()).tolist() == pytest.approx(
+        [1.0, 1.2, 1.9, 1.9, 1.9, 2.0]
+    )
+    streamed = list(iter_carmen_scans(path))
+    assert [s.stamp for s in streamed] == pytest.approx(stamps)
+
+
+def test_write_corrected_round_trip(tmp_path: Path) -> None:
+    log = read_carmen(excerpt("aces.clf.bz2", 60, tmp_path))
+    n = len(log.scans)
+    stamps = log.scan_stamps()
+    poses = np.column_stack([np.linspace(0, 1, n), np.linspace(2, 3, n), np.linspace(3, 4, n)])
+    out = tmp_path / "corrected.clf"
+    write_carmen_corrected(out, stamps, poses, log.scans)
+    again = read_carmen(out)
+    assert again.scan_stamps() == pytest.approx(stamps, abs=1e-6)
+    expected = poses.copy()
+    expected[:, 2] = np.mod(expected[:, 2] + np.pi, 2 * np.pi) - np.pi
+    assert again.scan_odometry() == pytest.approx(expected, abs=1e-6)
+    for a, b in zip(again.scans, log.scans, strict=True):
+        np.testing.assert_allclose(a.ranges, b.ranges, atol=1e-3)
+    first = out.read_text().splitlines()[2].split()
+    # Both pose triples carry the estimate; the ipc timestamp follows them.
+    assert first[182:185] == first[185:188]
+    assert float(first[188]) == pytest.approx(stamps[0], abs=1e-6)
+
+
+def test_write_corrected_rejects_mismatch(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="one scan per stamp"):
+        write_carmen_corrected(tmp_path / "x.clf", [1.0, 2.0], np.zeros((2, 3)), [np.ones(3)])
+    with pytest.raises(ValueError, match="poses must have shape"):
+        write_carmen_corrected(tmp_path / "x.clf", [1.0], np.zeros((2, 3)), [np.ones(3)])
