@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from fusion_slam.eval._geometry import compose, relative
 from fusion_slam.eval.relations import Relations, evaluate_relations, read_relations
-from fusion_slam.io.carmen import CarmenLog, read_carmen
+from fusion_slam.io.carmen import CarmenLog, read_carmen, write_carmen_corrected
 
 RADISH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "radish"
 
@@ -127,3 +127,27 @@ def test_read_relations_rejects_bad_lines(tmp_path: Path) -> None:
     tilted.write_text("1 2 0 0 0 0.1 0 0\n")
     with pytest.raises(ValueError, match="roll and pitch must be 0"):
         read_relations(tilted)
+
+
+def test_full_logs_as_documented(logs: dict[str, tuple[CarmenLog, Relations]]) -> None:
+    intel, aces = logs["intel"][0], logs["aces"][0]
+    assert (len(intel.scans), intel.odometry.shape[0]) == (13631, 26915)
+    assert (len(aces.scans), aces.odometry.shape[0]) == (7374, 7375)
+    assert intel.out_of_order_scans == 631 and aces.out_of_order_scans == 0
+    # No-return codes: 81.83 in intel, 50.0 in ACES, all beyond range_max.
+    assert not np.any(intel.scans[0].valid_mask() & (intel.scans[0].ranges > 80))
+    aces_ranges = np.stack([s.ranges for s in aces.scans])
+    assert np.count_nonzero(aces_ranges == 50.0) > 10000
+    assert not np.any(aces.scans[0].valid_mask() & (aces.scans[0].ranges >= 50.0))
+
+
+def test_corrected_log_round_trip_keeps_the_score(
+    logs: dict[str, tuple[CarmenLog, Relations]], tmp_path: Path
+) -> None:
+    log, relations = logs["aces"]
+    out = tmp_path / "aces_corrected.clf"
+    write_carmen_corrected(out, log.scan_stamps(), log.scan_odometry(), log.scans)
+    again = read_carmen(out)
+    result = evaluate_relations(relations, again.scan_stamps(), again.scan_odometry())
+    assert result.translational.mean == pytest.approx(KNOWN["aces"]["mean"], abs=1e-4)
+    assert result.rotational_deg.mean == pytest.approx(KNOWN["aces"]["rot"], abs=1e-4)

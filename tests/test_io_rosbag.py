@@ -182,3 +182,11 @@ def test_topic_selection(tmp_path: Path) -> None:
 def test_missing_bag(tmp_path: Path) -> None:
     with pytest.raises(FileNotFoundError):
         read_bag(tmp_path / "nothing.bag")
+
+
+def test_clear_error_without_rosbags(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    import sys
+
+    monkeypatch.setitem(sys.modules, "rosbags.highlevel", None)
+    with pytest.raises(ImportError, match=r"pip install fusion-slam\[bags\]"):
+        read_bag(tmp_path / "x.bag")
