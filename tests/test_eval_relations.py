@@ -121,7 +121,7 @@ def test_far_relation_moved_by_odometry_increment() -> None:
 def test_read_relations_rejects_bad_lines(tmp_path: Path) -> None:
     bad = tmp_path / "bad.relations"
     bad.write_text("1 2 0 0 0 0 0 0\n1 2 3\n")
-    with pytest.raises(ValueError, match="bad.relations:2: a relation needs 8 numbers"):
+    with pytest.raises(ValueError, match=r"bad.relations:2: a relation .* needs 8 numbers"):
         read_relations(bad)
     tilted = tmp_path / "tilted.relations"
     tilted.write_text("1 2 0 0 0 0.1 0 0\n")

@@ -28,6 +28,7 @@ import numpy as np
 
 from fusion_slam.eval._geometry import compose, interpolate_poses, relative, wrap_angle
 from fusion_slam.eval.statistics import ErrorStats
+from fusion_slam.io._text import numeric_rows
 
 __all__ = ["Relations", "RelationsResult", "read_relations", "evaluate_relations"]
 
@@ -57,28 +58,12 @@ def read_relations(path: str | os.PathLike[str]) -> Relations:
     t1: list[float] = []
     t2: list[float] = []
     poses: list[tuple[float, float, float]] = []
-    with open(path, encoding="utf-8") as stream:
-        for lineno, line in enumerate(stream, start=1):
-            text = line.split("#", 1)[0].strip()
-            if not text:
-                continue
-            fields = text.split()
-            if len(fields) != 8:
-                raise ValueError(
-                    f"{path}:{lineno}: a relation needs 8 numbers "
-                    f"(t1 t2 x y z roll pitch yaw), got {len(fields)}"
-                )
-            try:
-                values = [float(f) for f in fields]
-            except ValueError:
-                raise ValueError(f"{path}:{lineno}: relation contains a non-number") from None
-            if not all(math.isfinite(v) for v in values):
-                raise ValueError(f"{path}:{lineno}: relation contains a non-finite number")
-            if any(abs(v) > 1e-9 for v in values[4:7]):
-                raise ValueError(f"{path}:{lineno}: z, roll and pitch must be 0 for a 2D relation")
-            t1.append(values[0])
-            t2.append(values[1])
-            poses.append((values[2], values[3], values[7]))
+    for lineno, values in numeric_rows(path, 8, "a relation (t1 t2 x y z roll pitch yaw)"):
+        if any(abs(v) > 1e-9 for v in values[4:7]):
+            raise ValueError(f"{path}:{lineno}: z, roll and pitch must be 0 for a 2D relation")
+        t1.append(values[0])
+        t2.append(values[1])
+        poses.append((values[2], values[3], values[7]))
     if not t1:
         raise ValueError(f"{path}: no relations found")
     return Relations(

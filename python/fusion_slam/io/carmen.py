@@ -299,30 +299,22 @@ class _Parser:
         )
         return ("scan", record)
 
-    def _odom(self, tokens: list[str]) -> tuple[str, object]:
+    def _pose_line(self, tokens: list[str]) -> tuple[str, object]:
+        """ODOM and TRUEPOS: a pose (x, y, theta) first, the ipc timestamp 7th."""
         if len(tokens) < 8:
             raise _MalformedLine(
                 f"expected at least 8 fields up to the ipc timestamp, got {len(tokens)}"
             )
         x, y, theta = (_finite(t, "pose") for t in tokens[1:4])
         stamp = _finite(tokens[7], "ipc timestamp")
-        return ("odom", (stamp, x, y, theta))
-
-    def _truepos(self, tokens: list[str]) -> tuple[str, object]:
-        if len(tokens) < 8:
-            raise _MalformedLine(
-                f"expected at least 8 fields up to the ipc timestamp, got {len(tokens)}"
-            )
-        x, y, theta = (_finite(t, "pose") for t in tokens[1:4])
-        stamp = _finite(tokens[7], "ipc timestamp")
-        return ("truepos", (stamp, x, y, theta))
+        return ("odom" if tokens[0] == "ODOM" else "truepos", (stamp, x, y, theta))
 
     _handlers = {
         "PARAM": _param,
         "FLASER": _flaser,
         "ROBOTLASER1": _robotlaser1,
-        "ODOM": _odom,
-        "TRUEPOS": _truepos,
+        "ODOM": _pose_line,
+        "TRUEPOS": _pose_line,
     }
 
 

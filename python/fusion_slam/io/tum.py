@@ -14,6 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from fusion_slam.eval._geometry import wrap_angle, yaw_from_quaternion
+from fusion_slam.io._text import numeric_rows
 
 __all__ = ["write_tum", "read_tum"]
 
@@ -61,27 +62,11 @@ def read_tum(
     """
     stamps: list[float] = []
     rows: list[list[float]] = []
-    with open(path, encoding="utf-8") as stream:
-        for lineno, line in enumerate(stream, start=1):
-            text = line.split("#", 1)[0].strip()
-            if not text:
-                continue
-            fields = text.replace(",", " ").split()
-            if len(fields) != 8:
-                raise ValueError(
-                    f"{path}:{lineno}: a TUM pose needs 8 numbers "
-                    f"(timestamp tx ty tz qx qy qz qw), got {len(fields)}"
-                )
-            try:
-                values = [float(f) for f in fields]
-            except ValueError:
-                raise ValueError(f"{path}:{lineno}: TUM pose contains a non-number") from None
-            if not all(math.isfinite(v) for v in values):
-                raise ValueError(f"{path}:{lineno}: TUM pose contains a non-finite number")
-            if math.hypot(*values[4:8]) < 1e-9:
-                raise ValueError(f"{path}:{lineno}: quaternion has zero norm")
-            stamps.append(values[0])
-            rows.append(values[1:])
+    for lineno, values in numeric_rows(path, 8, "a TUM pose (timestamp tx ty tz qx qy qz qw)"):
+        if math.hypot(*values[4:8]) < 1e-9:
+            raise ValueError(f"{path}:{lineno}: quaternion has zero norm")
+        stamps.append(values[0])
+        rows.append(values[1:])
     data = np.array(rows, dtype=np.float64).reshape(-1, 7)
     q = data[:, 3:7] / np.linalg.norm(data[:, 3:7], axis=1, keepdims=True)
     qx, qy, qz, qw = q.T
