@@ -1,5 +1,36 @@
 //! fusion_slam: Rao-Blackwellized particle filter SLAM (GMapping-style) with the fusion particle
 //! filter. The core owes nothing to Python; the `python` feature adds the pyo3 bindings.
+//!
+//! One concept per module: [`pose`] (planar poses, the one angle wrap), [`laser`] (beam
+//! geometry, prepared scans), [`grid`] (copy-on-write tiled occupancy grid), [`likelihood`]
+//! (beam-endpoint model), [`scan_matcher`] (hill climbing), [`motion_model`] (odometry model),
+//! [`proposal`] (fused K-sample proposal and weight), [`resampling`], [`trajectory`]
+//! (shared particle paths), [`config`] and [`filter`] (the three filters).
+
+pub mod config;
+pub mod error;
+pub mod filter;
+pub mod grid;
+pub mod laser;
+pub mod likelihood;
+pub mod motion_model;
+pub mod pose;
+pub mod proposal;
+pub mod resampling;
+pub mod rng;
+pub mod scan_matcher;
+pub mod trajectory;
+
+#[cfg(test)]
+pub(crate) mod test_world;
+
+pub use config::{Method, SlamConfig};
+pub use error::SlamError;
+pub use filter::{SlamFilter, StepDiagnostics};
+pub use grid::OccupancyGrid;
+pub use laser::{LaserGeometry, PreparedScan};
+pub use pose::{wrap_angle, Pose2};
+pub use resampling::Resampler;
 
 #[cfg(feature = "python")]
 mod python;

@@ -1,0 +1,261 @@
+//! Filter configuration. Field names follow ALGORITHM.md; the GMapping parameter each one
+//! corresponds to is given in brackets. The Python `SlamConfig` mirrors these fields.
+
+use crate::error::SlamError;
+use crate::resampling::Resampler;
+
+/// Which particle filter runs (ALGORITHM.md, "The three filters").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Method {
+    /// Motion-model proposal, weight by the likelihood, resample every processed scan.
+    Rbpf,
+    /// Motion sample then scan matching, adaptive resampling (GMapping).
+    Gmapping,
+    /// The fused proposal, fused weight and fused adaptive resampling of the source paper.
+    Fusion,
+}
+
+impl Method {
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "rbpf" => Some(Self::Rbpf),
+            "gmapping" => Some(Self::Gmapping),
+            "fusion" => Some(Self::Fusion),
+            _ => None,
+        }
+    }
+}
+
+/// Every parameter of the filter.
+#[derive(Clone, Debug)]
+pub struct SlamConfig {
+    pub method: Method,
+    /// Number of particles [particles].
+    pub particles: usize,
+    /// Seed of all random streams.
+    pub seed: u64,
+    /// Worker threads; 0 = one per core. Results do not depend on it.
+    pub threads: usize,
+
+    /// Map resolution, metres per cell [delta].
+    pub resolution: f64,
+    /// Occupied when hits/visits exceeds this [occ_thresh].
+    pub occ_threshold: f64,
+    /// Readings at or beyond this are no-return, metres; 0 = the laser's range_max [maxRange].
+    pub max_range: f64,
+    /// Beams are cut here: beyond it a return only clears free space, metres; 0 = max_range
+    /// [maxUrange].
+    pub max_usable_range: f64,
+    /// Whether a no-return clears free space up to `max_usable_range`.
+    pub clear_no_return: bool,
+
+    /// Search window half-width, cells [kernelSize].
+    pub kernel_size: u32,
+    /// Matcher score width, m² [sigma].
+    pub score_sigma: f64,
+    /// Likelihood width, m² [lsigma].
+    pub likelihood_sigma: f64,
+    /// Distance counted for a beam that matches nothing, metres.
+    pub unmatched_distance: f64,
+    /// Weight increments are divided by this [ogain].
+    pub observation_gain: f64,
+    /// Beams skipped between used beams in the likelihood [lskip].
+    pub beam_skip: usize,
+
+    /// Matcher translation step, metres [lstep].
+    pub linear_step: f64,
+    /// Matcher rotation step, radians [astep].
+    pub angular_step: f64,
+    /// Matcher step halvings [iterations].
+    pub iterations: u32,
+    /// A match scoring at or below this fails [minimumScore].
+    pub min_score: f64,
+
+    /// Odometry model α1 (rotation from rotation), rad²/rad² [stt²].
+    pub alpha1: f64,
+    /// α2 (rotation from translation), rad²/m² [str²].
+    pub alpha2: f64,
+    /// α3 (translation from translation), m²/m² [srr²].
+    pub alpha3: f64,
+    /// α4 (translation from rotation), m²/rad² [srt²].
+    pub alpha4: f64,
+    /// Motion noise floor, metres (standard deviation).
+    pub motion_min_std_xy: f64,
+    /// Motion noise floor, radians (standard deviation).
+    pub motion_min_std_theta: f64,
+
+    /// Process a scan after this much travel, metres [linearUpdate].
+    pub linear_update: f64,
+    /// ... or this much rotation, radians [angularUpdate].
+    pub angular_update: f64,
+    /// ... or this much time, seconds; negative = never [temporalUpdate].
+    pub temporal_update: f64,
+
+    /// Adaptive resampling when N_e < threshold·N [resampleThreshold].
+    pub resample_threshold: f64,
+    /// Resampler of the adaptive policies (`gmapping`, and `fusion` with F3).
+    pub resampler: Resampler,
+
+    /// Fused proposal sample grid, ± metres [llsamplerange].
+    pub sample_range_xy: f64,
+    /// ... step, metres [llsamplestep].
+    pub sample_step_xy: f64,
+    /// ... ± radians [lasamplerange].
+    pub sample_range_theta: f64,
+    /// ... step, radians [lasamplestep].
+    pub sample_step_theta: f64,
+    /// F1: draw the pose from the fused Gaussian (else keep the matched pose).
+    pub fused_proposal: bool,
+    /// F2: weight by η/N_e (else by η, Grisetti et al. 2007).
+    pub fused_weight: bool,
+    /// F3: adaptive low-variance resampling (else multinomial at every processed scan).
+    pub fused_resampling: bool,
+}
+
+impl Default for SlamConfig {
+    fn default() -> Self {
+        Self {
+            method: Method::Fusion,
+            particles: 30,
+            seed: 0,
+            threads: 0,
+            resolution: 0.05,
+            occ_threshold: 0.25,
+            max_range: 0.0,
+            max_usable_range: 0.0,
+            clear_no_return: false,
+            kernel_size: 1,
+            score_sigma: 0.05,
+            likelihood_sigma: 0.075,
+            unmatched_distance: 0.2,
+            observation_gain: 3.0,
+            beam_skip: 0,
+            linear_step: 0.05,
+            angular_step: 0.05,
+            iterations: 5,
+            min_score: 0.0,
+            alpha1: 0.04,
+            alpha2: 0.01,
+            alpha3: 0.01,
+            alpha4: 0.04,
+            motion_min_std_xy: 0.005,
+            motion_min_std_theta: 0.005,
+            linear_update: 1.0,
+            angular_update: 0.5,
+            temporal_update: -1.0,
+            resample_threshold: 0.5,
+            resampler: Resampler::Systematic,
+            sample_range_xy: 0.01,
+            sample_step_xy: 0.01,
+            sample_range_theta: 0.005,
+            sample_step_theta: 0.005,
+            fused_proposal: true,
+            fused_weight: true,
+            fused_resampling: true,
+        }
+    }
+}
+
+fn positive(name: &str, v: f64) -> Result<(), SlamError> {
+    if v.is_finite() && v > 0.0 {
+        Ok(())
+    } else {
+        Err(SlamError::config(format!(
+            "{name} must be a finite number > 0, got {v}"
+        )))
+    }
+}
+
+fn non_negative(name: &str, v: f64) -> Result<(), SlamError> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(SlamError::config(format!(
+            "{name} must be a finite number >= 0, got {v}"
+        )))
+    }
+}
+
+impl SlamConfig {
+    /// Checks every value; the message names the parameter and what it must be.
+    pub fn validate(&self) -> Result<(), SlamError> {
+        if self.particles < 1 {
+            return Err(SlamError::config(format!(
+                "particles must be >= 1, got {}",
+                self.particles
+            )));
+        }
+        positive("resolution", self.resolution)?;
+        if !(self.occ_threshold > 0.0 && self.occ_threshold < 1.0) {
+            return Err(SlamError::config(format!(
+                "occ_threshold must be in (0, 1), got {}",
+                self.occ_threshold
+            )));
+        }
+        non_negative("max_range", self.max_range)?;
+        non_negative("max_usable_range", self.max_usable_range)?;
+        if self.kernel_size > 16 {
+            return Err(SlamError::config(format!(
+                "kernel_size must be <= 16 cells, got {}",
+                self.kernel_size
+            )));
+        }
+        positive("score_sigma", self.score_sigma)?;
+        positive("likelihood_sigma", self.likelihood_sigma)?;
+        positive("unmatched_distance", self.unmatched_distance)?;
+        positive("observation_gain", self.observation_gain)?;
+        positive("linear_step", self.linear_step)?;
+        positive("angular_step", self.angular_step)?;
+        if !self.min_score.is_finite() {
+            return Err(SlamError::config("min_score must be finite"));
+        }
+        for (n, v) in [
+            ("alpha1", self.alpha1),
+            ("alpha2", self.alpha2),
+            ("alpha3", self.alpha3),
+            ("alpha4", self.alpha4),
+            ("motion_min_std_xy", self.motion_min_std_xy),
+            ("motion_min_std_theta", self.motion_min_std_theta),
+            ("linear_update", self.linear_update),
+            ("angular_update", self.angular_update),
+            ("sample_range_xy", self.sample_range_xy),
+            ("sample_step_xy", self.sample_step_xy),
+            ("sample_range_theta", self.sample_range_theta),
+            ("sample_step_theta", self.sample_step_theta),
+        ] {
+            non_negative(n, v)?;
+        }
+        if self.motion_min_std_xy <= 0.0 || self.motion_min_std_theta <= 0.0 {
+            return Err(SlamError::config(
+                "motion_min_std_xy and motion_min_std_theta must be > 0 (they keep the motion density finite)",
+            ));
+        }
+        if self.temporal_update.is_nan() {
+            return Err(SlamError::config(
+                "temporal_update must be a number (negative = off)",
+            ));
+        }
+        if !(self.resample_threshold.is_finite() && (0.0..=1.0).contains(&self.resample_threshold))
+        {
+            return Err(SlamError::config(format!(
+                "resample_threshold must be in [0, 1], got {}",
+                self.resample_threshold
+            )));
+        }
+        let k = |r: f64, s: f64| {
+            if r > 0.0 && s > 0.0 {
+                2 * (r / s + 1e-9).floor() as usize + 1
+            } else {
+                1
+            }
+        };
+        let samples = k(self.sample_range_xy, self.sample_step_xy).pow(2)
+            * k(self.sample_range_theta, self.sample_step_theta);
+        if samples > 4096 {
+            return Err(SlamError::config(format!(
+                "the fused proposal grid has {samples} poses; at most 4096 are allowed"
+            )));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,31 @@
+//! The core's error type. The Python layer maps each kind to one exception class.
+
+use std::fmt;
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum SlamError {
+    /// An invalid configuration or laser description (`ValueError` in Python).
+    Config(String),
+    /// Invalid input to a step (`ValueError` in Python).
+    Input(String),
+}
+
+impl SlamError {
+    pub fn config(msg: impl Into<String>) -> Self {
+        SlamError::Config(msg.into())
+    }
+    pub fn input(msg: impl Into<String>) -> Self {
+        SlamError::Input(msg.into())
+    }
+}
+
+impl fmt::Display for SlamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SlamError::Config(m) => write!(f, "invalid configuration: {m}"),
+            SlamError::Input(m) => write!(f, "invalid input: {m}"),
+        }
+    }
+}
+
+impl std::error::Error for SlamError {}

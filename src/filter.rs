@@ -1,0 +1,599 @@
+//! The Rao-Blackwellized particle filter: `rbpf`, `gmapping` and `fusion` (ALGORITHM.md).
+//!
+//! One `step` takes a scan and an odometry pose. Scans that pass the update gate are processed:
+//! every particle draws its proposal (in parallel, each from its own random stream keyed by
+//! seed, processed-scan number and particle slot, so the result does not depend on threads),
+//! the weights are normalised, the particle set may be resampled (copying map tile pointers,
+//! never grids) and finally the surviving particles write the scan into their maps.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use crate::config::{Method, SlamConfig};
+use crate::error::SlamError;
+use crate::grid::OccupancyGrid;
+use crate::laser::{LaserGeometry, PreparedScan};
+use crate::likelihood::{BeamModel, BeamModelParams};
+use crate::motion_model::OdometryMotionModel;
+use crate::pose::Pose2;
+use crate::proposal::{fuse_samples, SampleGrid};
+use crate::resampling::{effective_sample_size, resample, sample_variance, Resampler};
+use crate::rng::Rng;
+use crate::scan_matcher::{evaluate_robot_pose, match_scan, MatcherParams};
+use crate::trajectory::ParticlePath;
+
+/// One hypothesis: a pose, a weight, its own (shared-tile) map and its path.
+#[derive(Clone)]
+pub struct Particle {
+    /// Pose at the last processed scan, map frame.
+    pub pose: Pose2,
+    /// Log weight since the last resampling (normalised so the largest is 0).
+    pub log_weight: f64,
+    /// Sum of all weight increments along the particle's ancestry; picks the best particle.
+    pub path_log_weight: f64,
+    pub grid: OccupancyGrid,
+    pub path: ParticlePath,
+}
+
+/// What happened at the last step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StepDiagnostics {
+    /// Whether the filter processed this scan (else the particles just followed odometry).
+    pub processed: bool,
+    /// Effective sample size `1/Σw²` of the normalised weights before any resampling (eq. 2).
+    pub n_eff: f64,
+    /// Sample variance of the resampling (eq. 3): of the one performed, or, when the filter
+    /// did not resample, of the one its resampler would have performed.
+    pub sample_variance: f64,
+    /// Whether the particle set was resampled.
+    pub resampled: bool,
+    /// Matcher score of the best particle (0 for `rbpf`, which does not match).
+    pub match_score: f64,
+    /// Fraction of the best particle's likelihood beams that matched the map.
+    pub matched_fraction: f64,
+    /// Particles whose scan match failed (score ≤ min_score).
+    pub failed_matches: usize,
+    /// Mean effective number of fused-proposal sample points (fusion only).
+    pub proposal_n_eff: f64,
+    /// Wall time of the step, seconds.
+    pub step_time_s: f64,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct StepRecord {
+    stamp: f64,
+    odom: Pose2,
+    /// Index of the last processed step at or before this one.
+    anchor: usize,
+}
+
+struct ProposalOutcome {
+    pose: Pose2,
+    log_weight_increment: f64,
+    score: f64,
+    matched: usize,
+    failed: bool,
+    proposal_n_eff: f64,
+}
+
+/// The SLAM filter.
+pub struct SlamFilter {
+    config: SlamConfig,
+    laser: LaserGeometry,
+    model: BeamModel,
+    matcher: MatcherParams,
+    motion: OdometryMotionModel,
+    samples: SampleGrid,
+    max_usable_range: f64,
+    pool: rayon::ThreadPool,
+    particles: Vec<Particle>,
+    steps: Vec<StepRecord>,
+    initial_pose: Option<Pose2>,
+    /// Odometry pose and stamp at the last processed step.
+    last_processed: Option<(Pose2, f64, usize)>,
+    processed_count: u64,
+    diagnostics: StepDiagnostics,
+}
+
+impl SlamFilter {
+    /// A filter for the given laser. `initial_pose` is the map-frame pose of the first step;
+    /// `None` makes the map frame equal to the odometry frame.
+    pub fn new(
+        config: SlamConfig,
+        laser: LaserGeometry,
+        initial_pose: Option<Pose2>,
+    ) -> Result<Self, SlamError> {
+        config.validate()?;
+        if let Some(p) = initial_pose {
+            if !p.is_finite() {
+                return Err(SlamError::config("initial_pose must be finite"));
+            }
+        }
+        let max_range = if config.max_range > 0.0 {
+            config.max_range.min(laser.range_max)
+        } else {
+            laser.range_max
+        };
+        let laser = LaserGeometry::new(
+            laser.angle_min,
+            laser.angle_increment,
+            laser.count(),
+            laser.range_min,
+            max_range,
+            laser.offset,
+        )?;
+        let max_usable_range = if config.max_usable_range > 0.0 {
+            config.max_usable_range.min(max_range)
+        } else {
+            max_range
+        };
+        let model = BeamModel::new(
+            BeamModelParams {
+                kernel: config.kernel_size as i32,
+                score_sigma: config.score_sigma,
+                likelihood_sigma: config.likelihood_sigma,
+                unmatched_distance: config.unmatched_distance,
+                occ_threshold: config.occ_threshold as f32,
+            },
+            config.resolution,
+        );
+        let matcher = MatcherParams {
+            linear_step: config.linear_step,
+            angular_step: config.angular_step,
+            iterations: config.iterations,
+            min_score: config.min_score,
+            max_evaluations: 60 + 40 * config.iterations,
+        };
+        let motion = OdometryMotionModel {
+            alpha1: config.alpha1,
+            alpha2: config.alpha2,
+            alpha3: config.alpha3,
+            alpha4: config.alpha4,
+            min_std_xy: config.motion_min_std_xy,
+            min_std_theta: config.motion_min_std_theta,
+        };
+        let samples = SampleGrid::new(
+            config.sample_range_xy,
+            config.sample_step_xy,
+            config.sample_range_theta,
+            config.sample_step_theta,
+        );
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(config.threads)
+            .build()
+            .map_err(|e| {
+                SlamError::config(format!(
+                    "cannot start {} worker threads: {e}",
+                    config.threads
+                ))
+            })?;
+        let particles = (0..config.particles)
+            .map(|_| Particle {
+                pose: initial_pose.unwrap_or_default(),
+                log_weight: 0.0,
+                path_log_weight: 0.0,
+                grid: OccupancyGrid::new(config.resolution),
+                path: ParticlePath::default(),
+            })
+            .collect();
+        Ok(Self {
+            config,
+            laser,
+            model,
+            matcher,
+            motion,
+            samples,
+            max_usable_range,
+            pool,
+            particles,
+            steps: Vec::new(),
+            initial_pose,
+            last_processed: None,
+            processed_count: 0,
+            diagnostics: StepDiagnostics::default(),
+        })
+    }
+
+    pub fn config(&self) -> &SlamConfig {
+        &self.config
+    }
+
+    pub fn laser(&self) -> &LaserGeometry {
+        &self.laser
+    }
+
+    pub fn particles(&self) -> &[Particle] {
+        &self.particles
+    }
+
+    pub fn diagnostics(&self) -> &StepDiagnostics {
+        &self.diagnostics
+    }
+
+    /// Number of `step` calls so far.
+    pub fn step_count(&self) -> usize {
+        self.steps.len()
+    }
+
+    /// Number of processed scans so far.
+    pub fn processed_count(&self) -> u64 {
+        self.processed_count
+    }
+
+    /// Normalised particle weights.
+    pub fn weights(&self) -> Vec<f64> {
+        let m = self
+            .particles
+            .iter()
+            .map(|p| p.log_weight)
+            .fold(f64::NEG_INFINITY, f64::max);
+        let w: Vec<f64> = self
+            .particles
+            .iter()
+            .map(|p| (p.log_weight - m).exp())
+            .collect();
+        let s: f64 = w.iter().sum();
+        w.into_iter().map(|x| x / s).collect()
+    }
+
+    /// Index of the best particle: the highest accumulated log weight (lowest index on ties).
+    pub fn best_index(&self) -> usize {
+        let mut best = 0;
+        for (i, p) in self.particles.iter().enumerate() {
+            if p.path_log_weight > self.particles[best].path_log_weight {
+                best = i;
+            }
+        }
+        best
+    }
+
+    /// Pose of particle `i` now (its last processed pose moved by the odometry since).
+    pub fn particle_pose_now(&self, i: usize) -> Pose2 {
+        let p = &self.particles[i];
+        match (self.last_processed, self.steps.last()) {
+            (Some((odom_then, _, _)), Some(now)) => p.pose.compose(&odom_then.relative(&now.odom)),
+            _ => p.pose,
+        }
+    }
+
+    /// Bytes of map memory held by all particles, each shared tile counted once.
+    pub fn map_memory_bytes(&self) -> usize {
+        let mut addrs: Vec<usize> = self
+            .particles
+            .iter()
+            .flat_map(|p| p.grid.tile_addresses())
+            .collect();
+        addrs.sort_unstable();
+        addrs.dedup();
+        addrs.len() * OccupancyGrid::TILE_BYTES
+    }
+
+    /// Checks a step's input without changing anything.
+    pub fn validate_step(
+        &self,
+        ranges_len: usize,
+        odom: &Pose2,
+        stamp: f64,
+    ) -> Result<(), SlamError> {
+        if ranges_len != self.laser.count() {
+            return Err(SlamError::input(format!(
+                "ranges has {ranges_len} values but the laser has {} beams",
+                self.laser.count()
+            )));
+        }
+        if !odom.is_finite() {
+            return Err(SlamError::input(format!(
+                "odometry must be finite, got ({}, {}, {})",
+                odom.x, odom.y, odom.theta
+            )));
+        }
+        if !stamp.is_finite() {
+            return Err(SlamError::input(format!(
+                "stamp must be finite, got {stamp}"
+            )));
+        }
+        if let Some(last) = self.steps.last() {
+            if stamp < last.stamp {
+                return Err(SlamError::input(format!(
+                    "stamps must not decrease: got {stamp} s after {} s",
+                    last.stamp
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    fn should_process(&self, odom: &Pose2, stamp: f64) -> bool {
+        let Some((last_odom, last_stamp, _)) = self.last_processed else {
+            return true;
+        };
+        let u = last_odom.relative(odom);
+        u.x.hypot(u.y) >= self.config.linear_update
+            || u.theta.abs() >= self.config.angular_update
+            || (self.config.temporal_update >= 0.0
+                && stamp - last_stamp >= self.config.temporal_update)
+    }
+
+    /// Processes one scan and odometry pose; returns the best particle's pose (map frame).
+    pub fn step(&mut self, ranges: &[f64], odom: Pose2, stamp: f64) -> Result<Pose2, SlamError> {
+        self.validate_step(ranges.len(), &odom, stamp)?;
+        let started = Instant::now();
+        let index = self.steps.len();
+        let process = self.should_process(&odom, stamp);
+        let anchor = if process {
+            index
+        } else {
+            self.last_processed.map_or(index, |l| l.2)
+        };
+        self.steps.push(StepRecord {
+            stamp,
+            odom,
+            anchor,
+        });
+        if process {
+            let scan = PreparedScan::new(
+                &self.laser,
+                ranges,
+                self.max_usable_range,
+                self.config.beam_skip,
+                self.config.clear_no_return,
+            );
+            if self.last_processed.is_none() {
+                self.first_scan(&scan, index);
+            } else {
+                let u = self.last_processed.unwrap().0.relative(&odom);
+                self.update(&scan, &u, index);
+            }
+            self.last_processed = Some((odom, stamp, index));
+            self.processed_count += 1;
+        } else {
+            self.diagnostics = StepDiagnostics {
+                processed: false,
+                n_eff: effective_sample_size(&self.weights()),
+                ..StepDiagnostics::default()
+            };
+        }
+        self.diagnostics.step_time_s = started.elapsed().as_secs_f64();
+        Ok(self.particle_pose_now(self.best_index()))
+    }
+
+    fn first_scan(&mut self, scan: &PreparedScan, index: usize) {
+        let pose = self.initial_pose.unwrap_or(self.steps[index].odom);
+        let mut grid = OccupancyGrid::new(self.config.resolution);
+        integrate_scan(&mut grid, scan, &pose.compose(&self.laser.offset));
+        for p in &mut self.particles {
+            p.pose = pose;
+            p.grid = grid.clone();
+            p.path.push(index, pose);
+        }
+        self.diagnostics = StepDiagnostics {
+            processed: true,
+            n_eff: self.particles.len() as f64,
+            ..StepDiagnostics::default()
+        };
+    }
+
+    fn propose(
+        &self,
+        particle: &Particle,
+        scan: &PreparedScan,
+        u: &Pose2,
+        rng: &mut Rng,
+    ) -> ProposalOutcome {
+        let offset = &self.laser.offset;
+        let gain = 1.0 / self.config.observation_gain;
+        let predicted = self.motion.sample(&particle.pose, u, rng);
+        if self.config.method == Method::Rbpf {
+            let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &predicted);
+            return ProposalOutcome {
+                pose: predicted,
+                log_weight_increment: gain * ev.log_likelihood,
+                score: ev.score,
+                matched: ev.matched,
+                failed: false,
+                proposal_n_eff: 0.0,
+            };
+        }
+        let m = match_scan(
+            &self.model,
+            &particle.grid,
+            scan,
+            offset,
+            predicted,
+            &self.matcher,
+        );
+        if !m.converged {
+            let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &predicted);
+            return ProposalOutcome {
+                pose: predicted,
+                log_weight_increment: gain * ev.log_likelihood,
+                score: m.evaluation.score,
+                matched: ev.matched,
+                failed: true,
+                proposal_n_eff: 0.0,
+            };
+        }
+        if self.config.method == Method::Gmapping {
+            return ProposalOutcome {
+                pose: m.pose,
+                log_weight_increment: gain * m.evaluation.log_likelihood,
+                score: m.evaluation.score,
+                matched: m.evaluation.matched,
+                failed: false,
+                proposal_n_eff: 0.0,
+            };
+        }
+        // Fusion: K poses around the matched pose, τ_j = p(z|m,x_j)·p(x_j|x_{t-1},u).
+        let poses: Vec<Pose2> = self.samples.poses_around(&m.pose).collect();
+        let log_tau: Vec<f64> = poses
+            .iter()
+            .map(|x| {
+                let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, x);
+                ev.log_likelihood + self.motion.log_density(&particle.pose, u, x)
+            })
+            .collect();
+        let Some(g) = fuse_samples(&m.pose, &poses, &log_tau) else {
+            return ProposalOutcome {
+                pose: m.pose,
+                log_weight_increment: gain * m.evaluation.log_likelihood,
+                score: m.evaluation.score,
+                matched: m.evaluation.matched,
+                failed: false,
+                proposal_n_eff: 0.0,
+            };
+        };
+        let pose = if self.config.fused_proposal {
+            let reg = [1e-8, 1e-8, 1e-8];
+            g.draw(reg, rng)
+        } else {
+            m.pose
+        };
+        let log_w = if self.config.fused_weight {
+            g.log_fused_weight()
+        } else {
+            g.log_eta
+        };
+        ProposalOutcome {
+            pose,
+            log_weight_increment: gain * log_w,
+            score: m.evaluation.score,
+            matched: m.evaluation.matched,
+            failed: false,
+            proposal_n_eff: g.sample_n_eff(),
+        }
+    }
+
+    fn resampling_policy(&self) -> (bool, Resampler) {
+        match self.config.method {
+            Method::Rbpf => (false, Resampler::Multinomial),
+            Method::Gmapping => (true, self.config.resampler),
+            Method::Fusion if self.config.fused_resampling => (true, self.config.resampler),
+            Method::Fusion => (false, Resampler::Multinomial),
+        }
+    }
+
+    fn update(&mut self, scan: &PreparedScan, u: &Pose2, index: usize) {
+        let seed = self.config.seed;
+        let step_key = self.processed_count;
+        let outcomes: Vec<ProposalOutcome> = self.pool.install(|| {
+            self.particles
+                .par_iter()
+                .enumerate()
+                .map(|(slot, p)| {
+                    let mut rng = Rng::from_keys(seed, &[step_key, slot as u64, 1]);
+                    self.propose(p, scan, u, &mut rng)
+                })
+                .collect()
+        });
+        for (p, o) in self.particles.iter_mut().zip(&outcomes) {
+            p.pose = o.pose;
+            p.log_weight += o.log_weight_increment;
+            p.path_log_weight += o.log_weight_increment;
+        }
+        let max_lw = self
+            .particles
+            .iter()
+            .map(|p| p.log_weight)
+            .fold(f64::NEG_INFINITY, f64::max);
+        for p in &mut self.particles {
+            p.log_weight -= max_lw;
+        }
+        let weights = self.weights();
+        let n_eff = effective_sample_size(&weights);
+        let n = self.particles.len();
+        let best_before = self.best_index();
+        let (adaptive, resampler) = self.resampling_policy();
+        let resample_now = !adaptive || n_eff < self.config.resample_threshold * n as f64;
+        let mut rng = Rng::from_keys(seed, &[step_key, u64::MAX, 2]);
+        let parents = resample(&weights, n, resampler, &mut rng);
+        let sv = sample_variance(&weights, &parents);
+        if resample_now {
+            self.apply_resampling(&parents);
+        }
+        let best_outcome = &outcomes[best_before];
+        self.diagnostics = StepDiagnostics {
+            processed: true,
+            n_eff,
+            sample_variance: sv,
+            resampled: resample_now,
+            match_score: best_outcome.score,
+            matched_fraction: best_outcome.matched as f64
+                / scan.likelihood_beams.len().max(1) as f64,
+            failed_matches: outcomes.iter().filter(|o| o.failed).count(),
+            proposal_n_eff: outcomes.iter().map(|o| o.proposal_n_eff).sum::<f64>() / n as f64,
+            step_time_s: 0.0,
+        };
+        let offset = self.laser.offset;
+        self.pool.install(|| {
+            self.particles.par_iter_mut().for_each(|p| {
+                integrate_scan(&mut p.grid, scan, &p.pose.compose(&offset));
+                p.path.push(index, p.pose);
+            })
+        });
+    }
+
+    /// Replaces the particle set by the children of `parents` (sorted), moving each parent's
+    /// last child so that a particle that survives once keeps its tiles unshared.
+    fn apply_resampling(&mut self, parents: &[usize]) {
+        let mut remaining = vec![0usize; self.particles.len()];
+        for &p in parents {
+            remaining[p] += 1;
+        }
+        let mut old: Vec<Option<Particle>> = std::mem::take(&mut self.particles)
+            .into_iter()
+            .map(Some)
+            .collect();
+        let mut next = Vec::with_capacity(parents.len());
+        for &p in parents {
+            remaining[p] -= 1;
+            let mut child = if remaining[p] == 0 {
+                old[p].take().expect("parent used after its last child")
+            } else {
+                old[p].as_ref().expect("parent present").clone()
+            };
+            child.log_weight = 0.0;
+            next.push(child);
+        }
+        drop(old);
+        self.particles = next;
+    }
+
+    /// `(stamp, pose)` of every step for the best particle's path: processed steps take the
+    /// particle's pose; the others follow odometry from the last processed one.
+    pub fn trajectory(&self) -> Vec<(f64, Pose2)> {
+        self.trajectory_of(self.best_index())
+    }
+
+    /// Like [`trajectory`](Self::trajectory), for particle `i`.
+    pub fn trajectory_of(&self, i: usize) -> Vec<(f64, Pose2)> {
+        let mut at: Vec<Option<Pose2>> = vec![None; self.steps.len()];
+        for (step, pose) in self.particles[i].path.iter() {
+            at[step] = Some(pose);
+        }
+        self.steps
+            .iter()
+            .map(|s| {
+                let anchor_pose = at[s.anchor].unwrap_or_default();
+                let anchor_odom = self.steps[s.anchor].odom;
+                (s.stamp, anchor_pose.compose(&anchor_odom.relative(&s.odom)))
+            })
+            .collect()
+    }
+
+    /// The best particle's map.
+    pub fn best_grid(&self) -> &OccupancyGrid {
+        &self.particles[self.best_index()].grid
+    }
+}
+
+/// Writes one scan into a grid with the laser at `laser_pose` (world frame).
+pub fn integrate_scan(grid: &mut OccupancyGrid, scan: &PreparedScan, laser_pose: &Pose2) {
+    let sensor = (laser_pose.x, laser_pose.y);
+    for p in &scan.free_points {
+        grid.trace_beam(sensor, laser_pose.transform_point(p[0], p[1]), false);
+    }
+    for p in &scan.hit_points {
+        grid.trace_beam(sensor, laser_pose.transform_point(p[0], p[1]), true);
+    }
+}

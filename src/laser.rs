@@ -1,0 +1,160 @@
+//! Laser geometry (beam angles, valid range interval, mounting pose) and the prepared scan the
+//! filter works on (beam endpoints in the laser frame, computed once per scan).
+
+use crate::error::SlamError;
+use crate::pose::Pose2;
+
+/// Geometry of a 2D laser scanner. Beam `k` points at `angle_min + k·angle_increment` radians
+/// in the laser frame; the increment may be negative (upside-down mounting).
+#[derive(Clone, Debug)]
+pub struct LaserGeometry {
+    /// Angle of beam 0, radians.
+    pub angle_min: f64,
+    /// Angle between consecutive beams, radians (non-zero).
+    pub angle_increment: f64,
+    /// Smallest valid range, metres.
+    pub range_min: f64,
+    /// Largest valid range, metres; a reading at or above it is "no return".
+    pub range_max: f64,
+    /// Pose of the laser on the robot.
+    pub offset: Pose2,
+    cos: Vec<f64>,
+    sin: Vec<f64>,
+}
+
+impl LaserGeometry {
+    pub fn new(
+        angle_min: f64,
+        angle_increment: f64,
+        count: usize,
+        range_min: f64,
+        range_max: f64,
+        offset: Pose2,
+    ) -> Result<Self, SlamError> {
+        if count == 0 {
+            return Err(SlamError::config("laser count must be >= 1"));
+        }
+        if !angle_min.is_finite() || !angle_increment.is_finite() || angle_increment == 0.0 {
+            return Err(SlamError::config(
+                "laser angle_min must be finite and angle_increment finite and non-zero (radians)",
+            ));
+        }
+        if !(range_min.is_finite()
+            && range_max.is_finite()
+            && range_min >= 0.0
+            && range_max > range_min)
+        {
+            return Err(SlamError::config(format!(
+                "laser ranges must satisfy 0 <= range_min < range_max (metres), got {range_min}, {range_max}"
+            )));
+        }
+        if !offset.is_finite() {
+            return Err(SlamError::config("laser offset must be finite"));
+        }
+        let (sin, cos) = (0..count)
+            .map(|k| (angle_min + k as f64 * angle_increment).sin_cos())
+            .unzip();
+        Ok(Self {
+            angle_min,
+            angle_increment,
+            range_min,
+            range_max,
+            offset,
+            cos,
+            sin,
+        })
+    }
+
+    /// Number of beams.
+    pub fn count(&self) -> usize {
+        self.cos.len()
+    }
+
+    /// Whether a reading is a return (finite and strictly inside the valid interval).
+    #[inline]
+    pub fn is_return(&self, range: f64) -> bool {
+        range.is_finite() && range > self.range_min && range < self.range_max
+    }
+
+    /// Unit direction of beam `k` in the laser frame.
+    #[inline]
+    pub fn direction(&self, k: usize) -> (f64, f64) {
+        (self.cos[k], self.sin[k])
+    }
+}
+
+/// A scan prepared once per step: what the likelihood, the matcher and the map update need.
+#[derive(Clone, Debug, Default)]
+pub struct PreparedScan {
+    /// Endpoints of the beams used by the likelihood (every `beam_skip+1`-th return within the
+    /// usable range), laser frame, metres; `[x, y, dir_x, dir_y]` with the unit beam direction.
+    pub likelihood_beams: Vec<[f64; 4]>,
+    /// Endpoints of all returns within the usable range (map hits), laser frame, metres.
+    pub hit_points: Vec<[f64; 2]>,
+    /// Ends of beams that only clear free space (returns beyond the usable range, and no-returns
+    /// when enabled), cut at the usable range; laser frame, metres.
+    pub free_points: Vec<[f64; 2]>,
+}
+
+impl PreparedScan {
+    /// Splits the readings into hits and free-space rays.
+    ///
+    /// `max_usable_range` (metres) cuts long beams: beyond it a return only clears free space.
+    /// When `clear_no_return` is set, a no-return clears free space up to the usable range.
+    pub fn new(
+        laser: &LaserGeometry,
+        ranges: &[f64],
+        max_usable_range: f64,
+        beam_skip: usize,
+        clear_no_return: bool,
+    ) -> Self {
+        let mut scan = PreparedScan::default();
+        let mut used = 0usize;
+        for (k, &r) in ranges.iter().enumerate() {
+            let (c, s) = laser.direction(k);
+            if laser.is_return(r) {
+                if r <= max_usable_range {
+                    scan.hit_points.push([r * c, r * s]);
+                    if used % (beam_skip + 1) == 0 {
+                        scan.likelihood_beams.push([r * c, r * s, c, s]);
+                    }
+                    used += 1;
+                } else {
+                    scan.free_points
+                        .push([max_usable_range * c, max_usable_range * s]);
+                }
+            } else if clear_no_return && !r.is_nan() && r >= laser.range_max {
+                scan.free_points
+                    .push([max_usable_range * c, max_usable_range * s]);
+            }
+        }
+        scan
+    }
+
+    pub fn hit_count(&self) -> usize {
+        self.hit_points.len()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn negative_increment_and_no_returns() {
+        let laser = LaserGeometry::new(0.5, -0.5, 3, 0.1, 10.0, Pose2::IDENTITY).unwrap();
+        let ranges = [1.0, f64::NAN, 10.0];
+        let scan = PreparedScan::new(&laser, &ranges, 8.0, 0, true);
+        assert_eq!(scan.hit_points.len(), 1);
+        let p = scan.hit_points[0];
+        assert!((p[0] - 0.5f64.cos()).abs() < 1e-12 && (p[1] - 0.5f64.sin()).abs() < 1e-12);
+        // beam 2 (angle -0.5) is a no-return at max range: free to the usable range.
+        assert_eq!(scan.free_points.len(), 1);
+        let f = scan.free_points[0];
+        assert!(
+            (f[0] - 8.0 * 0.5f64.cos()).abs() < 1e-12 && (f[1] + 8.0 * 0.5f64.sin()).abs() < 1e-12
+        );
+        let scan = PreparedScan::new(&laser, &[0.05, f64::INFINITY, -1.0], 8.0, 0, false);
+        assert_eq!(scan.hit_count() + scan.free_points.len(), 0);
+    }
+}

@@ -1,0 +1,221 @@
+//! Beam-endpoint likelihood and the scan matcher's score.
+//!
+//! For each used beam, its endpoint `e` in world coordinates is compared with the mean hit
+//! points of the occupied cells in the `(2·kernel+1)²` window around it; a cell only counts
+//! when the cell one resolution step back towards the sensor (same window offset) is not
+//! occupied, which rejects the far side of thin walls. With `d` the distance to the closest
+//! such mean hit point:
+//! - matcher score `s = Σ exp(−d²/σ_s)` (unmatched beams add nothing),
+//! - log-likelihood `ℓ = Σ −min(d, d_max)²/σ_l` (unmatched beams count as `d_max`).
+//!
+//! The inner loop has no transcendental function: `exp` comes from a table over `d²`, and the
+//! pose's `sin`/`cos` is computed once per evaluated pose.
+
+use crate::grid::OccupancyGrid;
+use crate::laser::PreparedScan;
+use crate::pose::Pose2;
+
+/// Parameters of the beam-endpoint model.
+#[derive(Clone, Debug)]
+pub struct BeamModelParams {
+    /// Half-width of the search window, cells (GMapping `kernelSize`).
+    pub kernel: i32,
+    /// Score width σ_s, m² (GMapping `sigma`).
+    pub score_sigma: f64,
+    /// Likelihood width σ_l, m² (GMapping `lsigma`).
+    pub likelihood_sigma: f64,
+    /// Distance assigned to an unmatched beam in the log-likelihood, metres.
+    pub unmatched_distance: f64,
+    /// A cell is occupied when `hits/visits > occ_threshold`.
+    pub occ_threshold: f32,
+}
+
+/// Result of evaluating one pose.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BeamEvaluation {
+    pub score: f64,
+    pub log_likelihood: f64,
+    /// Beams that found an occupied cell.
+    pub matched: usize,
+}
+
+const EXP_TABLE_SIZE: usize = 1024;
+
+/// The beam-endpoint model with its precomputed `exp` table.
+#[derive(Clone, Debug)]
+pub struct BeamModel {
+    params: BeamModelParams,
+    resolution: f64,
+    exp_table: Vec<f64>,
+    table_scale: f64,
+    d2_max: f64,
+    unmatched_d2: f64,
+    inv_likelihood_sigma: f64,
+}
+
+impl BeamModel {
+    pub fn new(params: BeamModelParams, resolution: f64) -> Self {
+        // The farthest mean hit point a match can have: opposite corner of the window.
+        let reach = (params.kernel as f64 + 1.0) * resolution;
+        let d2_max = 2.0 * reach * reach * 1.0001;
+        let table_scale = (EXP_TABLE_SIZE - 1) as f64 / d2_max;
+        let exp_table = (0..EXP_TABLE_SIZE + 1)
+            .map(|i| (-(i as f64 / table_scale) / params.score_sigma).exp())
+            .collect();
+        let unmatched_d2 = params.unmatched_distance * params.unmatched_distance;
+        Self {
+            inv_likelihood_sigma: 1.0 / params.likelihood_sigma,
+            params,
+            resolution,
+            exp_table,
+            table_scale,
+            d2_max,
+            unmatched_d2,
+        }
+    }
+
+    pub fn params(&self) -> &BeamModelParams {
+        &self.params
+    }
+
+    #[inline]
+    fn score_of(&self, d2: f64) -> f64 {
+        let t = (d2.min(self.d2_max)) * self.table_scale;
+        let i = t as usize;
+        let f = t - i as f64;
+        let a = self.exp_table[i];
+        let b = self.exp_table[i + 1];
+        a + (b - a) * f
+    }
+
+    /// Squared distance from `e` to the closest valid mean hit point in the window, if any.
+    #[inline]
+    fn closest_hit_d2(&self, grid: &OccupancyGrid, e: (f64, f64), free: (f64, f64)) -> Option<f64> {
+        let (hx, hy) = grid.cell_index(e.0, e.1);
+        let (fx, fy) = grid.cell_index(free.0, free.1);
+        let k = self.params.kernel;
+        let thr = self.params.occ_threshold;
+        let res = self.resolution;
+        let mut best = f64::INFINITY;
+        for dy in -k..=k {
+            for dx in -k..=k {
+                let Some(cell) = grid.cell(hx + dx, hy + dy) else {
+                    continue;
+                };
+                if !cell.is_occupied(thr) {
+                    continue;
+                }
+                if grid
+                    .cell(fx + dx, fy + dy)
+                    .is_some_and(|c| c.is_occupied(thr))
+                {
+                    continue;
+                }
+                let inv_hits = 1.0 / cell.hits as f64;
+                let mx = (hx + dx) as f64 * res + 0.5 * res + cell.sum_dx as f64 * inv_hits;
+                let my = (hy + dy) as f64 * res + 0.5 * res + cell.sum_dy as f64 * inv_hits;
+                let d2 = (mx - e.0) * (mx - e.0) + (my - e.1) * (my - e.1);
+                if d2 < best {
+                    best = d2;
+                }
+            }
+        }
+        best.is_finite().then_some(best)
+    }
+
+    /// Evaluates the scan with the laser at `laser_pose` (world frame).
+    pub fn evaluate(
+        &self,
+        grid: &OccupancyGrid,
+        scan: &PreparedScan,
+        laser_pose: &Pose2,
+    ) -> BeamEvaluation {
+        let (s, c) = laser_pose.theta.sin_cos();
+        let step = self.resolution;
+        let mut out = BeamEvaluation::default();
+        for b in &scan.likelihood_beams {
+            let ex = laser_pose.x + c * b[0] - s * b[1];
+            let ey = laser_pose.y + s * b[0] + c * b[1];
+            let ux = c * b[2] - s * b[3];
+            let uy = s * b[2] + c * b[3];
+            match self.closest_hit_d2(grid, (ex, ey), (ex - step * ux, ey - step * uy)) {
+                Some(d2) => {
+                    out.score += self.score_of(d2);
+                    out.log_likelihood -= d2.min(self.unmatched_d2) * self.inv_likelihood_sigma;
+                    out.matched += 1;
+                }
+                None => out.log_likelihood -= self.unmatched_d2 * self.inv_likelihood_sigma,
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::laser::LaserGeometry;
+
+    fn model() -> BeamModel {
+        BeamModel::new(
+            BeamModelParams {
+                kernel: 1,
+                score_sigma: 0.05,
+                likelihood_sigma: 0.075,
+                unmatched_distance: 0.1,
+                occ_threshold: 0.25,
+            },
+            0.05,
+        )
+    }
+
+    #[test]
+    fn exp_table_matches_exp() {
+        let m = model();
+        for i in 0..500 {
+            let d2 = i as f64 * 0.02 / 500.0;
+            assert!((m.score_of(d2) - (-d2 / 0.05).exp()).abs() < 1e-6);
+        }
+    }
+
+    #[test]
+    fn single_wall_point_distance_by_hand() {
+        // One hit at (1.02, 0.01) seen from the origin; evaluate a beam ending at (1.0, 0.0).
+        let mut g = OccupancyGrid::new(0.05);
+        g.trace_beam((0.0, 0.01), (1.02, 0.01), true);
+        let laser = LaserGeometry::new(0.0, 0.1, 1, 0.0, 10.0, Pose2::IDENTITY).unwrap();
+        let scan = PreparedScan::new(&laser, &[1.0], 10.0, 0, false);
+        let m = model();
+        let ev = m.evaluate(&g, &scan, &Pose2::IDENTITY);
+        let d2 = 0.02f64 * 0.02 + 0.01 * 0.01;
+        assert_eq!(ev.matched, 1);
+        assert!((ev.score - (-d2 / 0.05).exp()).abs() < 1e-6);
+        assert!((ev.log_likelihood + d2 / 0.075).abs() < 1e-6);
+        // Far away from anything: unmatched, capped penalty.
+        let ev = m.evaluate(&g, &scan, &Pose2::new(0.0, 3.0, 0.0));
+        assert_eq!(ev.matched, 0);
+        assert_eq!(ev.score, 0.0);
+        assert!((ev.log_likelihood + 0.01 / 0.075).abs() < 1e-12);
+    }
+
+    #[test]
+    fn far_side_of_a_wall_is_rejected() {
+        // A wall two cells thick seen from the left; a beam from the right that ends on it
+        // must not match the left face, whose free check (one step back) is inside the wall.
+        let mut g = OccupancyGrid::new(0.05);
+        for i in 0..20 {
+            let y = -0.5 + i as f64 * 0.05;
+            g.trace_beam((0.0, y), (1.001, y), true);
+            g.trace_beam((0.0, y), (1.051, y), true);
+        }
+        let laser =
+            LaserGeometry::new(std::f64::consts::PI, 0.1, 1, 0.0, 10.0, Pose2::IDENTITY).unwrap();
+        let scan = PreparedScan::new(&laser, &[0.999], 10.0, 0, false);
+        let from_right = Pose2::new(2.0, 0.0, 0.0);
+        let ev = model().evaluate(&g, &scan, &from_right);
+        // beam ends at x = 1.001: the left-face cells have occupied cells on the sensor side.
+        assert_eq!(ev.matched, 1);
+        let d2 = ev.log_likelihood * -0.075;
+        assert!(d2.sqrt() > 0.02, "matched the far face, d = {}", d2.sqrt());
+    }
+}

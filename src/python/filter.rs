@@ -1,0 +1,293 @@
+//! `_core.Filter`: the particle filter behind `fusion_slam.FusionSlam`.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::error::{panic_to_py, to_py};
+use crate::config::{Method, SlamConfig};
+use crate::filter::SlamFilter;
+use crate::laser::LaserGeometry;
+use crate::pose::Pose2;
+use crate::resampling::Resampler;
+
+fn get<'py, T: FromPyObjectOwned<'py>>(
+    value: &Bound<'py, PyAny>,
+    key: &str,
+    what: &str,
+) -> PyResult<T> {
+    value.extract::<T>().map_err(|_| {
+        PyTypeError::new_err(format!(
+            "config {key} must be {what}, got {}",
+            value.repr().map(|r| r.to_string()).unwrap_or_default()
+        ))
+    })
+}
+
+/// Builds the core configuration from a dict of `SlamConfig` field names.
+fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<SlamConfig> {
+    let mut c = SlamConfig::default();
+    for (k, v) in d.iter() {
+        let key: String = k.extract()?;
+        let key = key.as_str();
+        match key {
+            "method" => {
+                let name: String = get(&v, key, "a string")?;
+                c.method = Method::parse(&name).ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "unknown method {name:?}; expected 'rbpf', 'gmapping' or 'fusion'"
+                    ))
+                })?;
+            }
+            "resampler" => {
+                let name: String = get(&v, key, "a string")?;
+                c.resampler = Resampler::parse(&name).ok_or_else(|| {
+                    PyValueError::new_err(format!(
+                        "unknown resampler {name:?}; expected 'systematic', 'residual' or 'multinomial'"
+                    ))
+                })?;
+            }
+            "particles" => {
+                let n: i64 = get(&v, key, "an int")?;
+                if n < 1 {
+                    return Err(PyValueError::new_err(format!(
+                        "particles must be >= 1, got {n}"
+                    )));
+                }
+                c.particles = n as usize;
+            }
+            "seed" => c.seed = get::<u64>(&v, key, "a non-negative int")?,
+            "threads" => c.threads = get::<usize>(&v, key, "a non-negative int")?,
+            "beam_skip" => c.beam_skip = get::<usize>(&v, key, "a non-negative int")?,
+            "kernel_size" => c.kernel_size = get::<u32>(&v, key, "a non-negative int")?,
+            "iterations" => c.iterations = get::<u32>(&v, key, "a non-negative int")?,
+            "clear_no_return" => c.clear_no_return = get(&v, key, "a bool")?,
+            "fused_proposal" => c.fused_proposal = get(&v, key, "a bool")?,
+            "fused_weight" => c.fused_weight = get(&v, key, "a bool")?,
+            "fused_resampling" => c.fused_resampling = get(&v, key, "a bool")?,
+            _ => {
+                let slot: &mut f64 = match key {
+                    "resolution" => &mut c.resolution,
+                    "occ_threshold" => &mut c.occ_threshold,
+                    "max_range" => &mut c.max_range,
+                    "max_usable_range" => &mut c.max_usable_range,
+                    "score_sigma" => &mut c.score_sigma,
+                    "likelihood_sigma" => &mut c.likelihood_sigma,
+                    "unmatched_distance" => &mut c.unmatched_distance,
+                    "observation_gain" => &mut c.observation_gain,
+                    "linear_step" => &mut c.linear_step,
+                    "angular_step" => &mut c.angular_step,
+                    "min_score" => &mut c.min_score,
+                    "alpha1" => &mut c.alpha1,
+                    "alpha2" => &mut c.alpha2,
+                    "alpha3" => &mut c.alpha3,
+                    "alpha4" => &mut c.alpha4,
+                    "motion_min_std_xy" => &mut c.motion_min_std_xy,
+                    "motion_min_std_theta" => &mut c.motion_min_std_theta,
+                    "linear_update" => &mut c.linear_update,
+                    "angular_update" => &mut c.angular_update,
+                    "temporal_update" => &mut c.temporal_update,
+                    "resample_threshold" => &mut c.resample_threshold,
+                    "sample_range_xy" => &mut c.sample_range_xy,
+                    "sample_step_xy" => &mut c.sample_step_xy,
+                    "sample_range_theta" => &mut c.sample_range_theta,
+                    "sample_step_theta" => &mut c.sample_step_theta,
+                    _ => {
+                        return Err(PyValueError::new_err(format!(
+                            "unknown configuration key {key:?}"
+                        )))
+                    }
+                };
+                *slot = get::<f64>(&v, key, "a number")?;
+            }
+        }
+    }
+    c.validate().map_err(to_py)?;
+    Ok(c)
+}
+
+fn pose_tuple(p: Pose2) -> (f64, f64, f64) {
+    (p.x, p.y, p.theta)
+}
+
+/// The particle filter (see `fusion_slam.FusionSlam`, which wraps it).
+#[pyclass(name = "Filter", module = "fusion_slam._core")]
+pub struct PyFilter {
+    inner: SlamFilter,
+}
+
+#[pymethods]
+impl PyFilter {
+    /// config: dict of SlamConfig fields; laser: (angle_min rad, angle_increment rad, count,
+    /// range_min m, range_max m, offset_x m, offset_y m, offset_yaw rad); initial_pose: map-frame
+    /// pose of the first step, or None for the odometry frame.
+    #[new]
+    #[pyo3(signature = (config, laser, initial_pose=None))]
+    fn new(
+        config: &Bound<'_, PyDict>,
+        laser: (f64, f64, usize, f64, f64, f64, f64, f64),
+        initial_pose: Option<(f64, f64, f64)>,
+    ) -> PyResult<Self> {
+        let config = config_from_dict(config)?;
+        let (amin, ainc, count, rmin, rmax, ox, oy, ot) = laser;
+        let geometry = LaserGeometry::new(amin, ainc, count, rmin, rmax, Pose2::new(ox, oy, ot))
+            .map_err(to_py)?;
+        let initial = initial_pose.map(|(x, y, t)| Pose2::new(x, y, t));
+        let inner = SlamFilter::new(config, geometry, initial).map_err(to_py)?;
+        Ok(Self { inner })
+    }
+
+    /// Processes one scan (float64 ranges, metres) at odometry pose `odom` and time `stamp`
+    /// (seconds); returns the best pose (x m, y m, theta rad). The GIL is released.
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        ranges: PyReadonlyArray1<'_, f64>,
+        odom: (f64, f64, f64),
+        stamp: f64,
+    ) -> PyResult<(f64, f64, f64)> {
+        let ranges: Vec<f64> = ranges.as_array().iter().copied().collect();
+        let odom = Pose2 {
+            x: odom.0,
+            y: odom.1,
+            theta: odom.2,
+        };
+        let odom = if odom.is_finite() {
+            Pose2::new(odom.x, odom.y, odom.theta)
+        } else {
+            odom
+        };
+        let inner = &mut self.inner;
+        let result =
+            py.detach(|| catch_unwind(AssertUnwindSafe(|| inner.step(&ranges, odom, stamp))));
+        match result {
+            Ok(r) => r.map(pose_tuple).map_err(to_py),
+            Err(payload) => Err(panic_to_py(payload)),
+        }
+    }
+
+    /// Checks a step's input without changing anything (raises ValueError).
+    fn validate_step(&self, count: usize, odom: (f64, f64, f64), stamp: f64) -> PyResult<()> {
+        let o = Pose2 {
+            x: odom.0,
+            y: odom.1,
+            theta: odom.2,
+        };
+        self.inner.validate_step(count, &o, stamp).map_err(to_py)
+    }
+
+    /// (n, 4) array: stamp s, x m, y m, theta rad of the best particle for every step.
+    fn trajectory<'py>(
+        &self,
+        py: Python<'py>,
+        particle: Option<usize>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let traj = match particle {
+            None => self.inner.trajectory(),
+            Some(i) if i < self.inner.particles().len() => self.inner.trajectory_of(i),
+            Some(i) => {
+                return Err(PyValueError::new_err(format!(
+                    "particle index {i} out of range"
+                )))
+            }
+        };
+        let mut flat = Vec::with_capacity(traj.len() * 4);
+        for (s, p) in &traj {
+            flat.extend_from_slice(&[*s, p.x, p.y, p.theta]);
+        }
+        let arr = Array2::from_shape_vec((traj.len(), 4), flat).expect("shape");
+        Ok(arr.into_pyarray(py))
+    }
+
+    /// Best particle's map: (ros int8 (h, w), probabilities float32 (h, w), resolution m,
+    /// origin_x m, origin_y m), row 0 at the lowest y. Empty arrays before the first scan.
+    fn map<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (
+        Bound<'py, PyArray2<i8>>,
+        Bound<'py, PyArray2<f32>>,
+        f64,
+        f64,
+        f64,
+    ) {
+        let grid = self.inner.best_grid();
+        let res = grid.resolution();
+        let thr = self.inner.config().occ_threshold as f32;
+        match grid.visited_bounds() {
+            None => (
+                Array2::<i8>::zeros((0, 0)).into_pyarray(py),
+                Array2::<f32>::zeros((0, 0)).into_pyarray(py),
+                res,
+                0.0,
+                0.0,
+            ),
+            Some(rect) => {
+                let shape = (rect.height(), rect.width());
+                let ros = Array2::from_shape_vec(shape, grid.ros_values(rect, thr)).expect("shape");
+                let prob = Array2::from_shape_vec(shape, grid.probabilities(rect)).expect("shape");
+                (
+                    ros.into_pyarray(py),
+                    prob.into_pyarray(py),
+                    res,
+                    rect.min_x as f64 * res,
+                    rect.min_y as f64 * res,
+                )
+            }
+        }
+    }
+
+    /// (poses (n, 3) at the last step, normalised weights (n,)).
+    fn particles<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>) {
+        let n = self.inner.particles().len();
+        let mut flat = Vec::with_capacity(n * 3);
+        for i in 0..n {
+            let p = self.inner.particle_pose_now(i);
+            flat.extend_from_slice(&[p.x, p.y, p.theta]);
+        }
+        let poses = Array2::from_shape_vec((n, 3), flat).expect("shape");
+        (
+            poses.into_pyarray(py),
+            PyArray1::from_vec(py, self.inner.weights()),
+        )
+    }
+
+    /// Diagnostics of the last step as a dict.
+    fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = self.inner.diagnostics();
+        let out = PyDict::new(py);
+        out.set_item("processed", d.processed)?;
+        out.set_item("n_eff", d.n_eff)?;
+        out.set_item("sample_variance", d.sample_variance)?;
+        out.set_item("resampled", d.resampled)?;
+        out.set_item("match_score", d.match_score)?;
+        out.set_item("matched_fraction", d.matched_fraction)?;
+        out.set_item("failed_matches", d.failed_matches)?;
+        out.set_item("proposal_n_eff", d.proposal_n_eff)?;
+        out.set_item("step_time_s", d.step_time_s)?;
+        out.set_item("best_particle", self.inner.best_index())?;
+        Ok(out)
+    }
+
+    /// Bytes of map memory over all particles, shared tiles counted once.
+    fn map_memory_bytes(&self) -> usize {
+        self.inner.map_memory_bytes()
+    }
+
+    #[getter]
+    fn step_count(&self) -> usize {
+        self.inner.step_count()
+    }
+
+    #[getter]
+    fn processed_count(&self) -> u64 {
+        self.inner.processed_count()
+    }
+}
