@@ -1,0 +1,32 @@
+//! The built-in worlds, embedded from the Python package's data files
+//! (`python/fusion_slam/worlds/*.json`), so Rust tests and benches load them by name.
+//!
+//! - `turtlebot3_world`, `turtlebot3_house`: the TurtleBot3 Gazebo worlds (ROBOTIS,
+//!   `turtlebot3_simulations`; see each file's `source`), geometry at the lidar plane.
+//! - `office_loop`: a 36 m × 24 m office floor designed for this project: offices along two long
+//!   corridors joined into a loop of about 80 m, too long for raw odometry to close.
+//! - `long_corridor`: a 40 m featureless corridor where scan matching is degenerate along its
+//!   axis, with a feature-rich room at each end.
+
+/// Names of the built-in worlds, in a stable order.
+pub const BUILTIN_NAMES: [&str; 4] = [
+    "turtlebot3_world",
+    "turtlebot3_house",
+    "office_loop",
+    "long_corridor",
+];
+
+const BUILTIN_JSON: [&str; 4] = [
+    include_str!("../../../python/fusion_slam/worlds/turtlebot3_world.json"),
+    include_str!("../../../python/fusion_slam/worlds/turtlebot3_house.json"),
+    include_str!("../../../python/fusion_slam/worlds/office_loop.json"),
+    include_str!("../../../python/fusion_slam/worlds/long_corridor.json"),
+];
+
+/// The JSON text of a built-in world.
+pub fn builtin_json(name: &str) -> Option<&'static str> {
+    BUILTIN_NAMES
+        .iter()
+        .position(|n| *n == name)
+        .map(|i| BUILTIN_JSON[i])
+}
