@@ -84,6 +84,12 @@ def test_occupied_threshold() -> None:
     assert map_accuracy(Grid(est), Grid(world()), occupied_threshold=0.5).estimated_occupied == 0
 
 
+def test_two_value_origin_means_zero_yaw() -> None:
+    shifted = Grid(world()[:, 2:].copy(), origin=(2 * RES, 0.0))
+    result = map_accuracy(shifted, Grid(world()))
+    assert (result.precision, result.recall) == (1.0, 1.0)
+
+
 def test_rotated_grid_frame() -> None:
     # The same world stored with a grid whose x axis points along world +y.
     truth = world()

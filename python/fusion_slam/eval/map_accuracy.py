@@ -3,9 +3,10 @@
 Grids follow the ROS ``OccupancyGrid`` conventions used by :mod:`fusion_slam.grid`: ``data`` is
 int (height, width) with row 0 at the lowest y, values −1 (unknown) or 0…100 (occupancy
 percent); ``resolution`` is the cell side in metres; ``origin`` ``(x, y, yaw)`` is the pose of
-cell (0, 0)'s outer corner. Any object with those three attributes works. A cell is
-*occupied* when its value exceeds ``100 · occupied_threshold`` (default 0.25, the filter's
-``occ_threshold``) and *known* when its value is ≥ 0. Cells are represented by their centres.
+cell (0, 0)'s outer corner (``(x, y)`` means yaw 0). Any object with those three attributes
+works, e.g. the simulator's true grid. A cell is *occupied* when its value exceeds
+``100 · occupied_threshold`` (default 0.25, the filter's ``occ_threshold``) and *known* when
+its value is ≥ 0. Cells are represented by their centres.
 
 Definitions (tolerance ``tol``, default 0.1 m):
 
@@ -19,10 +20,11 @@ Definitions (tolerance ``tol``, default 0.1 m):
   occupied cell to the nearest true surface; ``mean`` is the headline number.
 
 "Distance to the true surface" comes from ``surface_distance`` when given (a callable mapping
-world points (n, 2) to distances (n,) in metres, e.g. the simulator's exact geometry), else from
-the true grid: the distance between cell centres, the query point snapped to the true grid's
-cell containing it (exact when both grids share resolution and cell alignment, otherwise off
-by at most half a cell diagonal). Recall always uses cell centres of the two grids.
+world points (n, 2) to distances (n,) in metres, called once with all points; wrap a per-point
+function as ``lambda pts: np.array([f(p) for p in pts])``), else from the true grid: the
+distance between cell centres, the query point snapped to the true grid's cell containing it
+(exact when both grids share resolution and cell alignment, otherwise off by at most half a
+cell diagonal). Recall always uses cell centres of the two grids.
 """
 
 from __future__ import annotations
@@ -92,6 +94,8 @@ def _as_grid(grid: GridLike, name: str) -> _Grid:
         origin = tuple(float(v) for v in grid.origin)
     except AttributeError as exc:
         raise TypeError(f"{name} needs .data, .resolution and .origin attributes: {exc}") from None
+    if len(origin) == 2:
+        origin = (*origin, 0.0)
     if data.ndim != 2 or data.size == 0:
         raise ValueError(f"{name}.data must be a non-empty 2-D array, got shape {data.shape}")
     if not np.issubdtype(data.dtype, np.integer):
@@ -99,7 +103,7 @@ def _as_grid(grid: GridLike, name: str) -> _Grid:
     if not (math.isfinite(resolution) and resolution > 0):
         raise ValueError(f"{name}.resolution must be a positive number of metres, got {resolution}")
     if len(origin) != 3 or not all(math.isfinite(v) for v in origin):
-        raise ValueError(f"{name}.origin must be finite (x, y, yaw), got {origin}")
+        raise ValueError(f"{name}.origin must be finite (x, y[, yaw]), got {origin}")
     return _Grid(data=data, resolution=resolution, origin=origin)  # type: ignore[arg-type]
 
 
