@@ -167,6 +167,7 @@ def test_compressed_detected_by_magic(tmp_path: Path, compress: str) -> None:
         ("FLASER 3 1.0 x 3.0 0 0 0 0 0 0 1.0 h 0\n", "'x' is not a number"),
         ("FLASER 3 1.0 2.0 3.0 0 nan 0 0 0 0 1.0 h 0\n", "not finite"),
         ("FLASER three 1.0\n", "not an integer"),
+        ("FLASER 0 0 0 0 0 0 0 1.0 h 0\n", "at least one beam"),
         ("ODOM 1 2\n", "at least 8 fields"),
         ("PARAM robot_frontlaser_offset abc h 0\n", "not a number"),
     ],

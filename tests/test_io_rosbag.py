@@ -96,7 +96,14 @@ def odom_pose(stamp: float) -> tuple[float, float, float]:
     return (0.5 * (stamp - 100.0), 0.0, 0.2 * (stamp - 100.0))
 
 
-def write_bag(path: Path, *, ros1: bool, use_tf: bool, extra_scan_topic: bool = False) -> None:
+def write_bag(
+    path: Path,
+    *,
+    ros1: bool,
+    use_tf: bool,
+    extra_scan_topic: bool = False,
+    mount_on_tf: bool = False,
+) -> None:
     m = Messages(ros1)
     writer: Any = Writer1(path) if ros1 else _writer2(path)
     with writer:
@@ -109,6 +116,10 @@ def write_bag(path: Path, *, ros1: bool, use_tf: bool, extra_scan_topic: bool = 
             writer.write(static_conn, int(100.0 * 1e9), m.serialize(static, TF))
         else:
             odom_conn = writer.add_connection("/odom", ODOM, typestore=m.ts)
+        if mount_on_tf:
+            tf_conn = writer.add_connection("/tf", TF, typestore=m.ts)
+            mount = m.tf(100.0, "base_link", "laser", -0.1, 0.0, 0.5)
+            writer.write(tf_conn, int(100.0 * 1e9), m.serialize(mount, TF))
         events: list[tuple[float, str]] = [(100.0 + 0.1 * k, "odom") for k in range(21)]
         events += [(100.05 + 0.2 * k, "scan") for k in range(10)]
         events += [(110.0, "scan")]  # far beyond the odometry: dropped
@@ -161,7 +172,7 @@ def test_scans_with_interpolated_odometry(tmp_path: Path, ros1: bool, use_tf: bo
         x, y, yaw = laser.offset
         assert (x, y) == pytest.approx((0.2, 0.05), abs=1e-6)
         assert abs(math.remainder(yaw - math.pi, 2 * math.pi)) < 1e-6
-        assert "tf_static" in log.laser_offset_source
+        assert log.laser_offset_source == "tf base_link -> laser"
     else:
         assert laser.offset == (0.0, 0.0, 0.0)
 
@@ -190,3 +201,11 @@ def test_clear_error_without_rosbags(monkeypatch: pytest.MonkeyPatch, tmp_path: 
     monkeypatch.setitem(sys.modules, "rosbags.highlevel", None)
     with pytest.raises(ImportError, match=r"pip install fusion-slam\[bags\]"):
         read_bag(tmp_path / "x.bag")
+
+
+def test_mount_from_tf_with_odometry_topic(tmp_path: Path) -> None:
+    path = tmp_path / "mount.bag"
+    write_bag(path, ros1=True, use_tf=False, mount_on_tf=True)
+    log = read_bag(path)
+    assert "/odom" in log.odometry_source
+    assert log.scans[0].laser.offset == pytest.approx((-0.1, 0.0, 0.5), abs=1e-6)

@@ -237,6 +237,8 @@ class _Parser:
 
     def _flaser(self, tokens: list[str]) -> tuple[str, object]:
         count = _count_field(tokens, 1, "beam count")
+        if count == 0:
+            raise _MalformedLine("a FLASER scan needs at least one beam")
         end = 2 + count
         if len(tokens) < end + 7:
             raise _MalformedLine(

@@ -12,9 +12,10 @@ Choices:
   message was recorded in the bag.
 - **Scans outside the odometry's time span** by more than ``max_extrapolation`` seconds are
   dropped (counted in :attr:`BagLog.dropped_scans`); closer ones get the first/last pose.
-- **Laser mounting pose** is ``laser_offset`` when given, else the chain of static transforms
-  (``/tf_static``) from the base frame to the scan's ``frame_id``, else zero; the source is
-  reported in :attr:`BagLog.laser_offset_source`.
+- **Laser mounting pose** is ``laser_offset`` when given, else the chain of transforms from the
+  base frame to the scan's ``frame_id`` (from ``/tf_static``, or a ``/tf`` transform other than
+  the odometry's, taken as constant at its first value), else zero; the source is reported in
+  :attr:`BagLog.laser_offset_source`.
 - Poses are projected on the plane (x, y, yaw); z, roll and pitch are ignored.
 """
 
@@ -48,8 +49,8 @@ class BagLog:
         odometry: the odometry used, shape (n, 4): stamp s, x m, y m, theta rad, stamp order.
         scan_topic: the LaserScan topic read.
         odometry_source: e.g. ``"/odom (nav_msgs/msg/Odometry)"`` or ``"/tf odom -> base_link"``.
-        laser_offset_source: ``"argument"``, ``"/tf_static base_link -> laser"`` or ``"none
-            found (zero)"``.
+        laser_offset_source: ``"argument"``, ``"tf base_link -> laser"`` or
+            ``"none found (zero)"``.
         dropped_scans: scans dropped for lying outside the odometry's time span.
     """
 
@@ -223,6 +224,15 @@ def read_bag(
     inside = (stamps >= lo) & (stamps <= hi)
     poses = interpolate_poses(odom[:, 0], odom[:, 1:4], stamps)
 
+    # Mounting transforms: /tf_static, else a /tf transform (other than the odometry itself)
+    # taken as constant at its first value.
+    mounts = {
+        child: (parent, (rows[0][1], rows[0][2], rows[0][3]))
+        for (parent, child), rows in dynamic.items()
+        if child != base
+    }
+    mounts.update(static)
+
     specs: dict[tuple[Any, ...], LaserSpec] = {}
     offsets: dict[str, tuple[tuple[float, float, float], str]] = {}
     scans: list[LaserScanRecord] = []
@@ -235,7 +245,7 @@ def read_bag(
             offset = tuple(float(v) for v in laser_offset)
         else:
             if frame not in offsets:
-                offsets[frame] = _static_offset(static, base, frame)
+                offsets[frame] = _mount_offset(mounts, base, frame)
             offset, offset_source = offsets[frame]
         ranges = np.asarray(msg.ranges, dtype=np.float32)
         key = (
@@ -269,10 +279,10 @@ def read_bag(
     )
 
 
-def _static_offset(
-    static: dict[str, tuple[str, tuple[float, float, float]]], base: str | None, frame: str
+def _mount_offset(
+    mounts: dict[str, tuple[str, tuple[float, float, float]]], base: str | None, frame: str
 ) -> tuple[tuple[float, float, float], str]:
-    """The pose of ``frame`` in ``base`` through static transforms, with a description."""
+    """The pose of ``frame`` in ``base`` through the mounting transforms, with a description."""
     zero = (0.0, 0.0, 0.0)
     if base is None or not frame:
         return zero, "none found (zero)"
@@ -282,13 +292,13 @@ def _static_offset(
     current = frame
     seen: set[str] = set()
     while current != base:
-        if current in seen or current not in static:
+        if current in seen or current not in mounts:
             return zero, "none found (zero)"
         seen.add(current)
-        parent, planar = static[current]
+        parent, planar = mounts[current]
         chain.append(planar)
         current = parent
     pose = np.zeros(3)
     for planar in reversed(chain):
         pose = compose(pose, np.array(planar))
-    return (float(pose[0]), float(pose[1]), float(pose[2])), f"/tf_static {base} -> {frame}"
+    return (float(pose[0]), float(pose[1]), float(pose[2])), f"tf {base} -> {frame}"
