@@ -597,3 +597,138 @@ pub fn integrate_scan(grid: &mut OccupancyGrid, scan: &PreparedScan, laser_pose:
         grid.trace_beam(sensor, laser_pose.transform_point(p[0], p[1]), true);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::test_world::{laser360, Room};
+
+    /// A loop through the synthetic room: true poses and odometry with a heading drift.
+    fn drive(steps: usize) -> (Vec<Pose2>, Vec<Pose2>) {
+        let mut truth = Vec::new();
+        let mut odom = Vec::new();
+        let mut t = Pose2::new(1.0, 0.8, 0.0);
+        let mut o = t;
+        let mut rng = Rng::from_keys(99, &[]);
+        for i in 0..steps {
+            truth.push(t);
+            odom.push(o);
+            // A rounded rectangle: straight, then turn.
+            let phase = (i / 25) % 4;
+            let u = if i % 25 < 20 {
+                Pose2::new(0.16, 0.0, 0.0)
+            } else {
+                Pose2::new(0.02, 0.0, std::f64::consts::FRAC_PI_2 / 5.0)
+            };
+            let u = if phase % 2 == 1 {
+                Pose2::new(u.x * 0.55, u.y, u.theta)
+            } else {
+                u
+            };
+            t = t.compose(&u);
+            let noisy = Pose2::new(
+                u.x * (1.0 + 0.05 * rng.normal()),
+                0.0,
+                u.theta * 1.03 + 0.01 * rng.normal(),
+            );
+            o = o.compose(&noisy);
+        }
+        (truth, odom)
+    }
+
+    fn run(method: Method, threads: usize, steps: usize) -> (Vec<(f64, Pose2)>, Vec<Pose2>) {
+        let room = Room::new();
+        let laser = laser360();
+        let config = SlamConfig {
+            method,
+            particles: 12,
+            seed: 42,
+            threads,
+            linear_update: 0.3,
+            angular_update: 0.3,
+            ..SlamConfig::default()
+        };
+        let (truth, odom) = drive(steps);
+        let mut f = SlamFilter::new(config, laser.clone(), Some(truth[0])).unwrap();
+        for (i, (t, o)) in truth.iter().zip(&odom).enumerate() {
+            f.step(&room.scan(&laser, t), *o, i as f64 * 0.2).unwrap();
+        }
+        (f.trajectory(), truth)
+    }
+
+    #[test]
+    fn same_seed_same_trajectory_on_one_and_two_threads() {
+        for method in [Method::Rbpf, Method::Gmapping, Method::Fusion] {
+            let (a, _) = run(method, 1, 60);
+            let (b, _) = run(method, 2, 60);
+            assert_eq!(a, b, "{method:?}");
+        }
+    }
+
+    #[test]
+    fn filters_track_the_synthetic_loop_better_than_odometry() {
+        let steps = 100;
+        let (_, odom) = drive(steps);
+        for method in [Method::Gmapping, Method::Fusion] {
+            let (traj, truth) = run(method, 2, steps);
+            let err = |p: &Pose2, t: &Pose2| p.distance(t);
+            let slam: f64 = traj
+                .iter()
+                .zip(&truth)
+                .map(|((_, p), t)| err(p, t))
+                .sum::<f64>()
+                / steps as f64;
+            // Odometry expressed from the true start pose.
+            let o0 = odom[0];
+            let t0 = truth[0];
+            let odo: f64 = odom
+                .iter()
+                .zip(&truth)
+                .map(|(o, t)| err(&t0.compose(&o0.relative(o)), t))
+                .sum::<f64>()
+                / steps as f64;
+            assert!(slam < 0.08, "{method:?}: mean error {slam} m");
+            assert!(
+                slam < 0.5 * odo,
+                "{method:?}: slam {slam} m vs odometry {odo} m"
+            );
+        }
+    }
+
+    #[test]
+    fn rejected_step_changes_nothing() {
+        let laser = laser360();
+        let mut f = SlamFilter::new(SlamConfig::default(), laser.clone(), None).unwrap();
+        let room = Room::new();
+        let p = Pose2::new(1.0, 1.0, 0.0);
+        f.step(&room.scan(&laser, &p), p, 1.0).unwrap();
+        let before = f.trajectory();
+        assert!(f.step(&[1.0; 10], p, 2.0).is_err());
+        assert!(f
+            .step(&room.scan(&laser, &p), Pose2 { x: f64::NAN, ..p }, 2.0)
+            .is_err());
+        assert!(f.step(&room.scan(&laser, &p), p, 0.5).is_err());
+        assert_eq!(f.trajectory(), before);
+        assert_eq!(f.step_count(), 1);
+    }
+
+    #[test]
+    fn resampling_shares_map_tiles() {
+        let room = Room::new();
+        let laser = laser360();
+        let config = SlamConfig {
+            method: Method::Rbpf,
+            particles: 10,
+            linear_update: 0.1,
+            ..SlamConfig::default()
+        };
+        let mut f = SlamFilter::new(config, laser.clone(), None).unwrap();
+        let (truth, odom) = drive(10);
+        for (i, (t, o)) in truth.iter().zip(&odom).enumerate() {
+            f.step(&room.scan(&laser, t), *o, i as f64).unwrap();
+        }
+        let per_particle = f.particles()[0].grid.tile_count() * OccupancyGrid::TILE_BYTES;
+        // rbpf resamples every scan: ten particles must hold far less than ten separate maps.
+        assert!(f.map_memory_bytes() < 10 * per_particle);
+    }
+}
