@@ -49,9 +49,14 @@ _MAX_PADDED_CELLS = 60_000_000
 class GridLike(Protocol):
     """Anything with ROS occupancy-grid attributes (see module docs)."""
 
-    data: np.ndarray
-    resolution: float
-    origin: tuple[float, float, float]
+    @property
+    def data(self) -> np.ndarray: ...
+
+    @property
+    def resolution(self) -> float: ...
+
+    @property
+    def origin(self) -> tuple[float, ...]: ...
 
 
 @dataclass(frozen=True)

@@ -155,6 +155,7 @@ def _paired(
             )
         pairs = np.column_stack([np.arange(est.shape[0]), np.arange(est.shape[0])])
     else:
+        assert reference_stamps is not None
         es = _check_stamps(estimate_stamps, est.shape[0], "estimate_stamps")
         rs = _check_stamps(reference_stamps, ref.shape[0], "reference_stamps")
         pairs = associate(es, rs, max_difference=max_time_difference)

@@ -6,7 +6,7 @@ import bz2
 import gzip
 import io
 import os
-from typing import TextIO
+from typing import IO, TextIO, cast
 
 __all__ = ["open_text"]
 
@@ -27,9 +27,9 @@ def open_text(path: str | os.PathLike[str]) -> TextIO:
     with open(path, "rb") as raw:
         magic = raw.read(3)
     if magic.startswith(_GZIP_MAGIC):
-        stream: io.BufferedIOBase = gzip.open(path, "rb")  # type: ignore[assignment]
+        stream = cast(IO[bytes], gzip.open(path, "rb"))
     elif magic.startswith(_BZIP2_MAGIC):
-        stream = bz2.open(path, "rb")  # type: ignore[assignment]
+        stream = cast(IO[bytes], bz2.open(path, "rb"))
     else:
-        stream = open(path, "rb")  # noqa: SIM115 - handed to TextIOWrapper, closed by caller
+        stream = open(path, "rb")  # closed with the TextIOWrapper
     return io.TextIOWrapper(stream, encoding="utf-8", errors="replace", newline=None)

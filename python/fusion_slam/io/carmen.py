@@ -248,12 +248,13 @@ class _Parser:
         numbers = [_finite(t, "pose/timestamp") for t in tokens[end : end + 7]]
         spec = self._flaser_specs.get(count)
         if spec is None:
+            fwd, side, yaw = self._flaser_offset
             spec = flaser_laser_spec(
-                count, range_max=self.flaser_range_max, offset=tuple(self._flaser_offset)
+                count, range_max=self.flaser_range_max, offset=(fwd, side, yaw)
             )
             self._flaser_specs[count] = spec
         record = LaserScanRecord(
-            stamp=numbers[6], ranges=ranges, odom=tuple(numbers[3:6]), laser=spec
+            stamp=numbers[6], ranges=ranges, odom=(numbers[3], numbers[4], numbers[5]), laser=spec
         )
         return ("scan", record)
 
