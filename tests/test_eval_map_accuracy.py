@@ -19,7 +19,7 @@ class Grid:
 
     data: np.ndarray
     resolution: float = RES
-    origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    origin: tuple[float, ...] = (0.0, 0.0, 0.0)
 
 
 def world(rows: int = 40, cols: int = 40) -> np.ndarray:

@@ -85,7 +85,7 @@ class Messages:
         )
         return t[TF](transforms=[transform])
 
-    def serialize(self, msg: Any, msgtype: str) -> bytes:
+    def serialize(self, msg: Any, msgtype: str) -> bytes | memoryview:
         if self.ros1:
             return self.ts.serialize_ros1(msg, msgtype)
         return self.ts.serialize_cdr(msg, msgtype)
@@ -144,7 +144,7 @@ def _writer2(path: Path) -> Any:
     try:
         return Writer2(path, version=9)
     except TypeError:  # rosbags < 0.11 has no version argument
-        return Writer2(path)
+        return Writer2(path)  # type: ignore[call-arg]
 
 
 @pytest.mark.parametrize("ros1", [True, False], ids=["ros1", "ros2"])

@@ -7,6 +7,8 @@ wrapped.
 
 from __future__ import annotations
 
+from typing import overload
+
 import numpy as np
 
 __all__ = [
@@ -19,6 +21,10 @@ __all__ = [
 ]
 
 
+@overload
+def wrap_angle(angle: float) -> float: ...
+@overload
+def wrap_angle(angle: np.ndarray) -> np.ndarray: ...
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
     """Wrap angles (radians) into ``[-pi, pi)``. Scalars in, scalar out."""
     wrapped = np.mod(np.asarray(angle, dtype=np.float64) + np.pi, 2.0 * np.pi) - np.pi

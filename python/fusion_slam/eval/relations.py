@@ -25,6 +25,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from fusion_slam.eval._geometry import compose, interpolate_poses, relative, wrap_angle
 from fusion_slam.eval.statistics import ErrorStats
@@ -120,10 +121,10 @@ def _nearest(sorted_stamps: np.ndarray, query: np.ndarray) -> np.ndarray:
 
 def evaluate_relations(
     relations: Relations,
-    stamps: np.ndarray,
-    poses: np.ndarray,
+    stamps: ArrayLike,
+    poses: ArrayLike,
     *,
-    odometry: np.ndarray | None = None,
+    odometry: ArrayLike | None = None,
     max_time_offset: float = 0.1,
 ) -> RelationsResult:
     """Score estimated poses against ground-truth relations (see the module docs).
@@ -193,7 +194,7 @@ def evaluate_relations(
 
 
 def _moved_by_odometry(
-    odometry: np.ndarray, scan_times: np.ndarray, times: np.ndarray, poses: np.ndarray
+    odometry: ArrayLike, scan_times: np.ndarray, times: np.ndarray, poses: np.ndarray
 ) -> np.ndarray:
     odo = np.asarray(odometry, dtype=np.float64)
     if odo.ndim != 2 or odo.shape[1] != 4 or odo.shape[0] == 0:

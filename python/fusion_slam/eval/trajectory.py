@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from fusion_slam.eval._geometry import compose, relative, wrap_angle
 from fusion_slam.eval.statistics import ErrorStats
@@ -57,7 +58,7 @@ class TrajectoryError:
         return self.translational.rmse
 
 
-def _check_poses(poses: np.ndarray, name: str) -> np.ndarray:
+def _check_poses(poses: ArrayLike, name: str) -> np.ndarray:
     arr = np.asarray(poses, dtype=np.float64)
     if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] == 0:
         raise ValueError(f"{name} must have shape (n, 3) with n >= 1, got {arr.shape}")
@@ -66,7 +67,7 @@ def _check_poses(poses: np.ndarray, name: str) -> np.ndarray:
     return arr
 
 
-def _check_stamps(stamps: np.ndarray, n: int, name: str) -> np.ndarray:
+def _check_stamps(stamps: ArrayLike, n: int, name: str) -> np.ndarray:
     arr = np.asarray(stamps, dtype=np.float64)
     if arr.shape != (n,):
         raise ValueError(f"{name} must have shape ({n},) to match the poses, got {arr.shape}")
@@ -76,7 +77,7 @@ def _check_stamps(stamps: np.ndarray, n: int, name: str) -> np.ndarray:
 
 
 def associate(
-    stamps_a: np.ndarray, stamps_b: np.ndarray, *, max_difference: float = 0.01
+    stamps_a: ArrayLike, stamps_b: ArrayLike, *, max_difference: float = 0.01
 ) -> np.ndarray:
     """Pair timestamps of two trajectories by nearest stamp.
 
@@ -109,7 +110,7 @@ def associate(
     return np.array(pairs, dtype=np.int64).reshape(-1, 2)
 
 
-def align_se2(source: np.ndarray, target: np.ndarray) -> tuple[float, float, float]:
+def align_se2(source: ArrayLike, target: ArrayLike) -> tuple[float, float, float]:
     """The SE(2) transform ``T`` minimising ``Σ |T·source_i − target_i|²`` over positions.
 
     Args:
@@ -137,10 +138,10 @@ def align_se2(source: np.ndarray, target: np.ndarray) -> tuple[float, float, flo
 
 
 def _paired(
-    estimate: np.ndarray,
-    reference: np.ndarray,
-    estimate_stamps: np.ndarray | None,
-    reference_stamps: np.ndarray | None,
+    estimate: ArrayLike,
+    reference: ArrayLike,
+    estimate_stamps: ArrayLike | None,
+    reference_stamps: ArrayLike | None,
     max_time_difference: float,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     est = _check_poses(estimate, "estimate")
@@ -167,11 +168,11 @@ def _paired(
 
 
 def absolute_trajectory_error(
-    estimate: np.ndarray,
-    reference: np.ndarray,
+    estimate: ArrayLike,
+    reference: ArrayLike,
     *,
-    estimate_stamps: np.ndarray | None = None,
-    reference_stamps: np.ndarray | None = None,
+    estimate_stamps: ArrayLike | None = None,
+    reference_stamps: ArrayLike | None = None,
     max_time_difference: float = 0.01,
     align: bool = False,
 ) -> TrajectoryError:
@@ -201,13 +202,13 @@ def absolute_trajectory_error(
 
 
 def relative_pose_error(
-    estimate: np.ndarray,
-    reference: np.ndarray,
+    estimate: ArrayLike,
+    reference: ArrayLike,
     *,
     delta: float = 1,
     unit: Literal["frames", "metres"] = "frames",
-    estimate_stamps: np.ndarray | None = None,
-    reference_stamps: np.ndarray | None = None,
+    estimate_stamps: ArrayLike | None = None,
+    reference_stamps: ArrayLike | None = None,
     max_time_difference: float = 0.01,
 ) -> TrajectoryError:
     """RPE of ``estimate`` against ``reference`` over segments of length ``delta``.

@@ -60,6 +60,7 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from fusion_slam.eval._geometry import interpolate_poses, relative, wrap_angle
 from fusion_slam.io._compressed import open_text
@@ -146,7 +147,7 @@ def flaser_laser_spec(
     )
 
 
-def monotone_stamps(stamps: Sequence[float] | np.ndarray) -> np.ndarray:
+def monotone_stamps(stamps: ArrayLike) -> np.ndarray:
     """A non-decreasing copy of ``stamps`` (seconds): each one raised to the running maximum.
 
     Causal (it can be applied while streaming) and the identity on an ordered log.
@@ -444,8 +445,8 @@ def _attach_truth(scans: list[LaserScanRecord], truepos: np.ndarray) -> list[Las
 
 def write_carmen_corrected(
     path: str | os.PathLike[str],
-    stamps: Sequence[float] | np.ndarray,
-    poses: np.ndarray,
+    stamps: ArrayLike,
+    poses: ArrayLike,
     scans: Sequence[LaserScanRecord] | Sequence[np.ndarray],
     *,
     hostname: str = "fusion_slam",

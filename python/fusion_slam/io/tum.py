@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from fusion_slam.eval._geometry import wrap_angle, yaw_from_quaternion
 from fusion_slam.io._text import numeric_rows
@@ -19,9 +19,7 @@ from fusion_slam.io._text import numeric_rows
 __all__ = ["write_tum", "read_tum"]
 
 
-def write_tum(
-    path: str | os.PathLike[str], stamps: Sequence[float] | np.ndarray, poses: np.ndarray
-) -> None:
+def write_tum(path: str | os.PathLike[str], stamps: ArrayLike, poses: ArrayLike) -> None:
     """Write planar poses as a TUM trajectory.
 
     Args:
