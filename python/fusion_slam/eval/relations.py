@@ -137,6 +137,9 @@ def evaluate_relations(
         odometry: shape (m, 4), stamp s, x m, y m, theta rad (e.g. ``CarmenLog.odometry`` or
             the scans' own stamps and odometry); only needed when a relation's time is more
             than ``max_time_offset`` from every stamp. Sorted by stamp (stably) before use.
+            For CARMEN logs prefer the scans' own odometry,
+            ``np.column_stack([log.scan_stamps(), log.scan_odometry()])``: intel's ODOM lines
+            carry the same timestamp jitter as its scans.
         max_time_offset: seconds; beyond it the odometry increment is applied.
 
     Raises:
