@@ -101,7 +101,8 @@ pub struct WheelTravel {
 ///
 /// Each step turns the velocity command into the motion of one step (heading change `ω·dt`,
 /// translation `v·dt` along the mid-step heading), sweeps the ball along the translation with a
-/// shape cast against the world collider, and stops it `1 mm` short of any wall it would hit;
+/// shape cast against the world collider, and stops it `1 mm` short of any wall it would hit
+/// (checked against the exact distance to the walls, so it never ends inside one);
 /// the turn is always possible (the footprint is a circle about the rotation centre). The
 /// wheels roll with the body, so a blocked robot's encoders stop too (motors stall against the
 /// wall rather than spin), and noise-free odometry stays equal to the true pose.
@@ -214,9 +215,36 @@ impl DiffDriveRobot {
         }
     }
 
+    /// Largest `t ∈ [0, distance]` such that moving `t` along `direction` keeps the footprint
+    /// at least `radius + skin/2` from every surface (or, when it is already closer, no closer
+    /// than it is): a check of the shape cast against the exact distance query, which also
+    /// absorbs the cast's single-precision tolerance.
+    fn verified_distance(&self, world: &World, direction: [f64; 2], distance: f64) -> f64 {
+        let at = |t: f64| {
+            world.distance_to_surface([
+                self.pose.x + t * direction[0],
+                self.pose.y + t * direction[1],
+            ])
+        };
+        let required = (self.params.body_radius + 0.5 * f64::from(CONTACT_SKIN)).min(at(0.0));
+        if at(distance) >= required {
+            return distance;
+        }
+        let (mut ok, mut bad) = (0.0, distance);
+        for _ in 0..20 {
+            let mid = 0.5 * (ok + bad);
+            if at(mid) >= required {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        ok
+    }
+
     /// Drives for `dt` seconds with the command `(linear m/s, angular rad/s)` (clamped to the
     /// limits) and returns the distance each wheel rolled.
-    pub fn step(&mut self, linear: f64, angular: f64, dt: f64) -> WheelTravel {
+    pub fn step(&mut self, world: &World, linear: f64, angular: f64, dt: f64) -> WheelTravel {
         let (v, w) = self.params.clamp_command(linear, angular);
         let turn = w * dt;
         let mut travel = v * dt;
@@ -224,8 +252,9 @@ impl DiffDriveRobot {
         let direction = [heading.cos(), heading.sin()];
         if travel != 0.0 {
             let sign = travel.signum();
-            let free = self.free_distance([sign * direction[0], sign * direction[1]], travel.abs());
-            travel = sign * free;
+            let signed_direction = [sign * direction[0], sign * direction[1]];
+            let free = self.free_distance(signed_direction, travel.abs());
+            travel = sign * self.verified_distance(world, signed_direction, free);
         }
         self.pose = Pose2 {
             x: self.pose.x + travel * direction[0],

@@ -15,7 +15,7 @@ use crate::route::Route;
 use crate::world::World;
 
 /// RNG stream of the lidar range noise.
-const STREAM_LIDAR: u64 = 0x4C49_4441_52; // "LIDAR"
+const STREAM_LIDAR: u64 = 0x004C_4944_4152; // "LIDAR"
 /// RNG stream of the odometry slip noise.
 const STREAM_ODOMETRY: u64 = 0x4F44_4F4D; // "ODOM"
 
@@ -226,7 +226,7 @@ impl Simulator {
     fn physics_step(&mut self, command: (f64, f64)) {
         let dt = self.physics_dt();
         let clamped = self.config.robot.clamp_command(command.0, command.1);
-        let travel = self.robot.step(clamped.0, clamped.1, dt);
+        let travel = self.robot.step(&self.world, clamped.0, clamped.1, dt);
         self.odometry.update(travel);
         self.last_command = clamped;
         self.physics_steps += 1;

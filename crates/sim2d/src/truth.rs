@@ -1,7 +1,7 @@
 //! Ground truth for map evaluation: the world rasterised into an occupancy grid.
 //!
 //! # Cell classes
-//! - **occupied** (100): the closed cell square intersects a surface (a polygon edge, a segment
+//! - **occupied** (100): the closed cell square intersects a surface (touching counts) (a polygon edge, a segment
 //!   or a circle outline) — exactly the cells a perfect laser map can mark;
 //! - **free** (0): not occupied and 4-connected through non-occupied cells to the spawn cell,
 //!   i.e. the open space around the spawn (for an open world such as `turtlebot3_house`, whose
@@ -89,10 +89,16 @@ impl TrueGrid {
         self.data[row * self.width + col]
     }
 
+    /// The closed square of a cell, grown by 1 nm so that a surface lying exactly on a cell
+    /// border (common with round coordinates) marks the cells on both sides despite rounding.
     fn cell_box(&self, col: usize, row: usize) -> ([f64; 2], [f64; 2]) {
+        const GROW: f64 = 1e-9;
         let x0 = self.origin[0] + col as f64 * self.resolution;
         let y0 = self.origin[1] + row as f64 * self.resolution;
-        ([x0, y0], [x0 + self.resolution, y0 + self.resolution])
+        (
+            [x0 - GROW, y0 - GROW],
+            [x0 + self.resolution + GROW, y0 + self.resolution + GROW],
+        )
     }
 
     /// Cells whose squares may touch the box `[lo, hi]`.

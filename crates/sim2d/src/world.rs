@@ -32,6 +32,57 @@ pub enum Surface {
     },
 }
 
+impl Surface {
+    /// Distance from `p` to this surface (segment or circle outline), metres.
+    pub fn distance_to(&self, p: [f64; 2]) -> f64 {
+        match *self {
+            Surface::Segment { a, b } => {
+                let e = [b[0] - a[0], b[1] - a[1]];
+                let len2 = e[0] * e[0] + e[1] * e[1];
+                let t = if len2 > 0.0 {
+                    (((p[0] - a[0]) * e[0] + (p[1] - a[1]) * e[1]) / len2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                (p[0] - a[0] - t * e[0]).hypot(p[1] - a[1] - t * e[1])
+            }
+            Surface::Circle { center, radius } => {
+                ((p[0] - center[0]).hypot(p[1] - center[1]) - radius).abs()
+            }
+        }
+    }
+
+    /// Distance along the unit vector `d` from `o` to this surface in double precision, when
+    /// the intersection is well conditioned (`None` when parallel or tangent within 1e-12).
+    fn ray_distance(&self, o: [f64; 2], d: [f64; 2]) -> Option<f64> {
+        match *self {
+            Surface::Segment { a, b } => {
+                let e = [b[0] - a[0], b[1] - a[1]];
+                let cross = |u: [f64; 2], v: [f64; 2]| u[0] * v[1] - u[1] * v[0];
+                let denom = cross(d, e);
+                if denom.abs() < 1e-12 {
+                    return None;
+                }
+                let r = [a[0] - o[0], a[1] - o[1]];
+                let t = cross(r, e) / denom;
+                let u = cross(r, d) / denom;
+                (t >= 0.0 && (0.0..=1.0).contains(&u)).then_some(t)
+            }
+            Surface::Circle { center, radius } => {
+                let m = [o[0] - center[0], o[1] - center[1]];
+                let b = m[0] * d[0] + m[1] * d[1];
+                let c = m[0] * m[0] + m[1] * m[1] - radius * radius;
+                let disc = b * b - c;
+                if disc < 1e-12 {
+                    return None;
+                }
+                let t = -b - disc.sqrt();
+                (t >= 0.0).then_some(t)
+            }
+        }
+    }
+}
+
 /// A surface as parry sees it; same order as the compound's parts (= BVH leaf ids).
 #[derive(Clone, Debug)]
 enum Part {
@@ -227,10 +278,15 @@ impl World {
 
     /// Distance (metres) from `origin` along the unit vector `direction` to the first surface,
     /// if there is one within `max_range` metres.
+    ///
+    /// The BVH search runs in parry's single precision; the distance to the surface it finds is
+    /// then recomputed in double precision, so ranges are exact to about 1e-9 m even for long,
+    /// grazing beams.
     #[inline]
     pub fn cast_ray(&self, origin: [f64; 2], direction: [f64; 2], max_range: f64) -> Option<f64> {
         let ray = Ray::new(vector(origin), vector(direction));
-        self.compound
+        let (leaf, toi) = self
+            .compound
             .bvh()
             .cast_ray(&ray, max_range as f32, |leaf, best| {
                 match &self.parts[leaf as usize] {
@@ -240,12 +296,16 @@ impl World {
                         ball.cast_local_ray(&local, best, true)
                     }
                 }
-            })
-            .map(|(_, toi)| f64::from(toi))
+            })?;
+        let refined = self.surfaces[leaf as usize]
+            .ray_distance(origin, direction)
+            .unwrap_or(f64::from(toi));
+        (refined <= max_range).then_some(refined)
     }
 
     /// Distance (metres) from `point` to the nearest surface (0 on a surface; points inside a
-    /// solid get their distance to its boundary).
+    /// solid get their distance to its boundary). The BVH search is single precision, the
+    /// distance to the surface found double precision.
     pub fn distance_to_surface(&self, point: [f64; 2]) -> f64 {
         let p = vector(point);
         self.compound
@@ -260,7 +320,9 @@ impl World {
                     }
                 })
             })
-            .map_or(f64::INFINITY, |(_, (distance, _))| f64::from(distance))
+            .map_or(f64::INFINITY, |(leaf, _)| {
+                self.surfaces[leaf as usize].distance_to(point)
+            })
     }
 
     /// Whether `point` lies inside a solid obstacle (a polygon or a disc). Segments have no
