@@ -1,5 +1,19 @@
-"""fusion_slam: particle-filter 2D laser SLAM with a Rust core."""
+"""fusion_slam: fast particle-filter 2D laser SLAM (GMapping-style RBPF and the fusion particle
+filter) with a Rust core, and a TurtleBot lidar simulator to test it against ground truth."""
 
 from fusion_slam._core import __version__
+from fusion_slam.config import SlamConfig
+from fusion_slam.grid import OccupancyGrid
+from fusion_slam.laser import LaserSpec
+from fusion_slam.slam import Diagnostics, FusionSlam, ParticleSet, Pose
 
-__all__ = ["__version__"]
+__all__ = [
+    "__version__",
+    "Diagnostics",
+    "FusionSlam",
+    "LaserSpec",
+    "OccupancyGrid",
+    "ParticleSet",
+    "Pose",
+    "SlamConfig",
+]

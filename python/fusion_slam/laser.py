@@ -37,7 +37,9 @@ class LaserSpec:
 
     def __post_init__(self) -> None:
         def finite(name: str, value: object) -> float:
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+            if isinstance(value, bool) or not isinstance(
+                value, (int, float, np.floating, np.integer)
+            ):
                 raise TypeError(f"LaserSpec.{name} must be a number, got {type(value).__name__}")
             v = float(value)
             if not math.isfinite(v):
@@ -57,14 +59,15 @@ class LaserSpec:
             raise ValueError("LaserSpec.angle_increment must be non-zero (radians)")
         if abs(self.angle_increment) * (self.count - 1) > 2.0 * math.pi + 1e-9:
             raise ValueError(
-                "LaserSpec covers more than 360 degrees: "
-                f"|angle_increment| * (count - 1) = {abs(self.angle_increment) * (self.count - 1)} rad"
+                "LaserSpec covers more than 360 degrees: |angle_increment| * (count - 1) = "
+                f"{abs(self.angle_increment) * (self.count - 1)} rad"
             )
         if self.range_min < 0.0:
             raise ValueError(f"LaserSpec.range_min must be >= 0 metres, got {self.range_min}")
         if self.range_max <= self.range_min:
             raise ValueError(
-                f"LaserSpec.range_max ({self.range_max} m) must exceed range_min ({self.range_min} m)"
+                f"LaserSpec.range_max ({self.range_max} m) must exceed "
+                f"range_min ({self.range_min} m)"
             )
         try:
             off = tuple(finite(f"offset[{i}]", v) for i, v in enumerate(self.offset))

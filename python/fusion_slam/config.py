@@ -1,0 +1,292 @@
+"""Filter configuration: :class:`SlamConfig`, and :meth:`SlamConfig.from_gmapping` for
+slam_gmapping's ROS parameter names."""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any, Literal
+
+__all__ = ["SlamConfig", "GMAPPING_PARAMETERS", "GMAPPING_NO_EQUIVALENT"]
+
+Method = Literal["rbpf", "gmapping", "fusion"]
+ResamplerName = Literal["systematic", "residual", "multinomial"]
+
+_METHODS = ("rbpf", "gmapping", "fusion")
+_RESAMPLERS = ("systematic", "residual", "multinomial")
+
+
+@dataclass(frozen=True)
+class SlamConfig:
+    """Every parameter of the filter, with GMapping's defaults where GMapping has one.
+
+    The bracketed name in each description is the slam_gmapping parameter it corresponds to.
+    All lengths are metres, angles radians, times seconds.
+    """
+
+    method: Method = "fusion"
+    """Filter: ``"rbpf"`` (motion-model proposal, resampling at every processed scan),
+    ``"gmapping"`` (scan-matched proposal, adaptive resampling) or ``"fusion"`` (the fused
+    K-sample proposal, fused weight and fused adaptive resampling; see docs/ALGORITHM_NOTES.md)."""
+    particles: int = 30
+    """Number of particles (>= 1) [particles]."""
+    seed: int = 0
+    """Seed of every random stream; the same seed gives the same result on any thread count."""
+    threads: int = 0
+    """Worker threads for the particles; 0 = one per core. Results do not depend on it."""
+
+    resolution: float = 0.05
+    """Map cell size, metres (> 0) [delta]."""
+    occ_threshold: float = 0.25
+    """A cell is occupied when hits/visits exceeds this, in (0, 1) [occ_thresh]."""
+    max_range: float = 0.0
+    """Readings at or beyond this many metres are "no return"; 0 = the laser's range_max
+    [maxRange]."""
+    max_usable_range: float = 0.0
+    """Beams are cut at this many metres: a longer return only clears free space; 0 = max_range
+    [maxUrange]."""
+    clear_no_return: bool = False
+    """Whether a no-return reading clears free space up to max_usable_range."""
+
+    kernel_size: int = 1
+    """Half-width of the likelihood's search window, cells [kernelSize]."""
+    score_sigma: float = 0.05
+    """Width σ_s of the matcher score exp(-d²/σ_s), m² [sigma]."""
+    likelihood_sigma: float = 0.075
+    """Width σ_l of the log-likelihood -d²/σ_l, m² [lsigma]."""
+    unmatched_distance: float = 0.2
+    """Distance counted in the log-likelihood for a beam that matches nothing, metres."""
+    observation_gain: float = 3.0
+    """Weight increments (log-likelihoods) are divided by this, smoothing the weights [ogain]."""
+    beam_skip: int = 0
+    """Beams skipped between two beams used by the likelihood [lskip]."""
+
+    linear_step: float = 0.05
+    """Scan matcher's initial translation step, metres [lstep]."""
+    angular_step: float = 0.05
+    """Scan matcher's initial rotation step, radians [astep]."""
+    iterations: int = 5
+    """Scan matcher's step halvings before it stops [iterations]."""
+    min_score: float = 0.0
+    """A scan match scoring at or below this fails; the motion sample is kept [minimumScore]."""
+
+    alpha1: float = 0.04
+    """Odometry model: rotation noise from rotation, rad²/rad² [stt²]."""
+    alpha2: float = 0.01
+    """Odometry model: rotation noise from translation, rad²/m² [str²]."""
+    alpha3: float = 0.01
+    """Odometry model: translation noise from translation, m²/m² [srr²]."""
+    alpha4: float = 0.04
+    """Odometry model: translation noise from rotation, m²/rad² [srt²]."""
+    motion_min_std_xy: float = 0.005
+    """Odometry model: standard-deviation floor on translation, metres (> 0)."""
+    motion_min_std_theta: float = 0.005
+    """Odometry model: standard-deviation floor on rotation, radians (> 0)."""
+
+    linear_update: float = 1.0
+    """Process a scan once the robot travelled this many metres [linearUpdate]."""
+    angular_update: float = 0.5
+    """... or turned this many radians [angularUpdate]."""
+    temporal_update: float = -1.0
+    """... or this many seconds passed; negative = never [temporalUpdate]."""
+
+    resample_threshold: float = 0.5
+    """Adaptive resampling happens when N_e < resample_threshold · particles
+    [resampleThreshold]."""
+    resampler: ResamplerName = "systematic"
+    """Resampler of the adaptive policies (``gmapping``, ``fusion`` with F3)."""
+
+    sample_range_xy: float = 0.01
+    """Fused proposal: ± range of the sample grid in x and y, metres [llsamplerange]."""
+    sample_step_xy: float = 0.01
+    """Fused proposal: grid step in x and y, metres [llsamplestep]."""
+    sample_range_theta: float = 0.005
+    """Fused proposal: ± range in heading, radians [lasamplerange]."""
+    sample_step_theta: float = 0.005
+    """Fused proposal: step in heading, radians [lasamplestep]."""
+    fused_proposal: bool = True
+    """F1: draw the pose from the Gaussian fitted to the K samples (off: keep the matched pose)."""
+    fused_weight: bool = True
+    """F2: weight by η/N_e, the τ-weighted mean likelihood (off: by η, Grisetti et al. 2007)."""
+    fused_resampling: bool = True
+    """F3: adaptive resampling with the low-variance resampler (off: multinomial resampling at
+    every processed scan)."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            expected = f.type if isinstance(f.type, str) else f.type.__name__
+            if expected in ("bool",):
+                if not isinstance(value, bool):
+                    raise TypeError(f"SlamConfig.{f.name} must be a bool, got {value!r}")
+            elif expected == "int":
+                if isinstance(value, bool) or not isinstance(value, int):
+                    raise TypeError(f"SlamConfig.{f.name} must be an int, got {value!r}")
+                if value < 0:
+                    raise ValueError(f"SlamConfig.{f.name} must be >= 0, got {value}")
+            elif expected == "float":
+                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                    raise TypeError(f"SlamConfig.{f.name} must be a number, got {value!r}")
+                if math.isnan(value) or (math.isinf(value) and f.name != "temporal_update"):
+                    raise ValueError(f"SlamConfig.{f.name} must be finite, got {value}")
+                object.__setattr__(self, f.name, float(value))
+        if self.method not in _METHODS:
+            raise ValueError(f"SlamConfig.method must be one of {_METHODS}, got {self.method!r}")
+        if self.resampler not in _RESAMPLERS:
+            raise ValueError(
+                f"SlamConfig.resampler must be one of {_RESAMPLERS}, got {self.resampler!r}"
+            )
+        if self.particles < 1:
+            raise ValueError(f"SlamConfig.particles must be >= 1, got {self.particles}")
+        positive = (
+            "resolution",
+            "score_sigma",
+            "likelihood_sigma",
+            "unmatched_distance",
+            "observation_gain",
+            "linear_step",
+            "angular_step",
+            "motion_min_std_xy",
+            "motion_min_std_theta",
+        )
+        for name in positive:
+            if getattr(self, name) <= 0.0:
+                raise ValueError(f"SlamConfig.{name} must be > 0, got {getattr(self, name)}")
+        non_negative = (
+            "max_range",
+            "max_usable_range",
+            "alpha1",
+            "alpha2",
+            "alpha3",
+            "alpha4",
+            "linear_update",
+            "angular_update",
+            "sample_range_xy",
+            "sample_step_xy",
+            "sample_range_theta",
+            "sample_step_theta",
+        )
+        for name in non_negative:
+            if getattr(self, name) < 0.0:
+                raise ValueError(f"SlamConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if not 0.0 < self.occ_threshold < 1.0:
+            raise ValueError(
+                f"SlamConfig.occ_threshold must be in (0, 1), got {self.occ_threshold}"
+            )
+        if not 0.0 <= self.resample_threshold <= 1.0:
+            raise ValueError(
+                f"SlamConfig.resample_threshold must be in [0, 1], got {self.resample_threshold}"
+            )
+        if self.kernel_size > 16:
+            raise ValueError(f"SlamConfig.kernel_size must be <= 16 cells, got {self.kernel_size}")
+
+    def replace(self, **changes: Any) -> SlamConfig:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)
+
+    def to_dict(self) -> dict[str, Any]:
+        """All fields as a plain dict (what the compiled core receives)."""
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, values: Mapping[str, Any]) -> SlamConfig:
+        """Builds a config from a dict of field names; unknown names raise ``ValueError``."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(f"unknown SlamConfig parameter(s) {unknown}; known: {sorted(known)}")
+        return cls(**dict(values))
+
+    @classmethod
+    def from_gmapping(cls, params: Mapping[str, Any], **overrides: Any) -> SlamConfig:
+        """Builds a config from slam_gmapping's ROS parameter names.
+
+        See :data:`GMAPPING_PARAMETERS` for what each name maps to. The names in
+        :data:`GMAPPING_NO_EQUIVALENT` are accepted and ignored with a warning (the map grows
+        on demand, frames and publishing belong to ROS). Any other name raises ``ValueError``.
+        ``method`` defaults to ``"gmapping"``; ``overrides`` are SlamConfig field names.
+
+        The odometry noise parameters ``srr, srt, str, stt`` are standard-deviation
+        coefficients; the Thrun et al. model takes variance coefficients, so
+        ``alpha3 = srr²``, ``alpha4 = srt²``, ``alpha2 = str²``, ``alpha1 = stt²``.
+        """
+        values: dict[str, Any] = {"method": "gmapping"}
+        ignored = []
+        for name, value in params.items():
+            if name in GMAPPING_NO_EQUIVALENT:
+                ignored.append(name)
+                continue
+            if name not in GMAPPING_PARAMETERS:
+                raise ValueError(
+                    f"unknown slam_gmapping parameter {name!r}; known: "
+                    f"{sorted(GMAPPING_PARAMETERS) + sorted(GMAPPING_NO_EQUIVALENT)}"
+                )
+            target, squared = GMAPPING_PARAMETERS[name]
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise TypeError(f"slam_gmapping parameter {name} must be a number, got {value!r}")
+            if target in ("particles", "kernel_size", "iterations", "beam_skip"):
+                if float(value) != int(value):
+                    raise ValueError(
+                        f"slam_gmapping parameter {name} must be an integer, got {value}"
+                    )
+                value = int(value)
+            values[target] = float(value) ** 2 if squared else value
+        if ignored:
+            warnings.warn(
+                f"slam_gmapping parameters without an equivalent were ignored: {sorted(ignored)}",
+                stacklevel=2,
+            )
+        values.update(overrides)
+        return cls.from_dict(values)
+
+
+GMAPPING_PARAMETERS: dict[str, tuple[str, bool]] = {
+    "particles": ("particles", False),
+    "delta": ("resolution", False),
+    "maxRange": ("max_range", False),
+    "maxUrange": ("max_usable_range", False),
+    "sigma": ("score_sigma", False),
+    "kernelSize": ("kernel_size", False),
+    "lstep": ("linear_step", False),
+    "astep": ("angular_step", False),
+    "iterations": ("iterations", False),
+    "lsigma": ("likelihood_sigma", False),
+    "ogain": ("observation_gain", False),
+    "lskip": ("beam_skip", False),
+    "minimumScore": ("min_score", False),
+    "srr": ("alpha3", True),
+    "srt": ("alpha4", True),
+    "str": ("alpha2", True),
+    "stt": ("alpha1", True),
+    "linearUpdate": ("linear_update", False),
+    "angularUpdate": ("angular_update", False),
+    "temporalUpdate": ("temporal_update", False),
+    "resampleThreshold": ("resample_threshold", False),
+    "llsamplerange": ("sample_range_xy", False),
+    "llsamplestep": ("sample_step_xy", False),
+    "lasamplerange": ("sample_range_theta", False),
+    "lasamplestep": ("sample_step_theta", False),
+    "occ_thresh": ("occ_threshold", False),
+}
+"""slam_gmapping name → (SlamConfig field, whether the value is squared)."""
+
+GMAPPING_NO_EQUIVALENT: frozenset[str] = frozenset(
+    {
+        "xmin",
+        "xmax",
+        "ymin",
+        "ymax",
+        "map_update_interval",
+        "throttle_scans",
+        "base_frame",
+        "odom_frame",
+        "map_frame",
+        "transform_publish_period",
+        "tf_delay",
+        "minRange",
+    }
+)
+"""slam_gmapping parameters with no equivalent here: the grid grows on demand (xmin…ymax),
+publishing, throttling and frames are ROS concerns."""

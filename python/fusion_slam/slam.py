@@ -1,0 +1,233 @@
+"""`FusionSlam`: the SLAM front end. A scan and an odometry pose in, the best pose out."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+
+from fusion_slam import _core
+from fusion_slam.config import SlamConfig
+from fusion_slam.grid import OccupancyGrid
+from fusion_slam.laser import LaserSpec
+
+__all__ = ["FusionSlam", "Pose", "Diagnostics", "ParticleSet"]
+
+
+class Pose(NamedTuple):
+    """A planar pose: x, y in metres, theta in radians (wrapped to (-π, π])."""
+
+    x: float
+    y: float
+    theta: float
+
+
+class ParticleSet(NamedTuple):
+    """The particles after the last step."""
+
+    poses: np.ndarray
+    """(n, 3) array of x m, y m, theta rad (map frame)."""
+    weights: np.ndarray
+    """(n,) normalised weights."""
+
+
+@dataclass(frozen=True)
+class Diagnostics:
+    """What the filter did at the last step."""
+
+    processed: bool
+    """Whether the scan passed the update gate (else the particles only followed odometry)."""
+    n_eff: float
+    """Effective sample size 1/Σw² of the weights before resampling (eq. 2)."""
+    sample_variance: float
+    """SV of eq. 3: of the resampling performed, or of the one the filter's resampler would have
+    performed when it did not resample (0 when not processed)."""
+    resampled: bool
+    """Whether the particles were resampled."""
+    match_score: float
+    """Scan matcher score of the best particle (0 for rbpf)."""
+    matched_fraction: float
+    """Fraction of the best particle's likelihood beams that matched the map."""
+    failed_matches: int
+    """Particles whose scan match failed (score <= min_score)."""
+    proposal_n_eff: float
+    """Mean effective number of fused-proposal sample points (fusion only, else 0)."""
+    step_time_s: float
+    """Compute time of the step, seconds."""
+    best_particle: int
+    """Index of the best particle."""
+
+
+def _as_pose(value: object, name: str) -> tuple[float, float, float]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise TypeError(f"{name} must be a sequence (x, y, theta), got {type(value).__name__}")
+    if len(value) != 3:
+        raise ValueError(f"{name} must have 3 values (x m, y m, theta rad), got {len(value)}")
+    out = []
+    for i, v in enumerate(value):
+        if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+            raise TypeError(f"{name}[{i}] must be a number, got {v!r}")
+        f = float(v)
+        if not math.isfinite(f):
+            raise ValueError(f"{name} must be finite, got {tuple(value)}")
+        out.append(f)
+    return out[0], out[1], out[2]
+
+
+class FusionSlam:
+    """Rao-Blackwellized particle filter SLAM (``rbpf``, ``gmapping`` or ``fusion``).
+
+    Args:
+        config: the filter's parameters (``SlamConfig()`` by default).
+        laser: the scanner's geometry.
+        initial_pose: map-frame pose (x m, y m, theta rad) of the first step. By default the
+            map frame is the odometry frame: the first pose is the first odometry pose, as
+            slam_gmapping does.
+
+    Example:
+        >>> slam = FusionSlam(SlamConfig(method="fusion", particles=30), laser)
+        >>> for ranges, odom in frames:
+        ...     pose = slam.step(ranges, odom)
+        >>> slam.map().save("map")
+    """
+
+    def __init__(
+        self,
+        config: SlamConfig | None = None,
+        laser: LaserSpec | None = None,
+        *,
+        initial_pose: Sequence[float] | None = None,
+    ) -> None:
+        if config is None:
+            config = SlamConfig()
+        if not isinstance(config, SlamConfig):
+            raise TypeError(f"config must be a SlamConfig, got {type(config).__name__}")
+        if not isinstance(laser, LaserSpec):
+            raise TypeError(
+                "laser must be a LaserSpec(angle_min, angle_increment, count, range_min, "
+                f"range_max), got {type(laser).__name__}"
+            )
+        init = None if initial_pose is None else _as_pose(initial_pose, "initial_pose")
+        self._config = config
+        self._laser = laser
+        geometry = (
+            laser.angle_min,
+            laser.angle_increment,
+            laser.count,
+            laser.range_min,
+            laser.range_max,
+            *laser.offset,
+        )
+        self._core = _core.Filter(config.to_dict(), geometry, init)
+        self._last_stamp: float | None = None
+
+    @property
+    def config(self) -> SlamConfig:
+        """The configuration."""
+        return self._config
+
+    @property
+    def laser(self) -> LaserSpec:
+        """The laser geometry."""
+        return self._laser
+
+    @property
+    def steps(self) -> int:
+        """Number of accepted ``step`` calls."""
+        return self._core.step_count
+
+    @property
+    def processed_scans(self) -> int:
+        """Number of scans the filter processed (passed the update gate)."""
+        return self._core.processed_count
+
+    def step(
+        self,
+        ranges: np.ndarray | Sequence[float],
+        odom: Sequence[float],
+        stamp: float | None = None,
+    ) -> Pose:
+        """Feeds one scan and the odometry pose at which it was taken.
+
+        Args:
+            ranges: 1-D array of ``laser.count`` ranges in metres (float32 or float64; ints
+                are accepted). NaN, ±inf and values <= range_min or >= range_max are "no return".
+            odom: the robot's odometry pose (x m, y m, theta rad) in the odometry frame.
+            stamp: time in seconds, non-decreasing; ``None`` uses the step's index.
+
+        Returns:
+            The best particle's pose in the map frame.
+
+        Raises:
+            TypeError, ValueError: on bad input; the filter is then unchanged.
+        """
+        arr = np.asarray(ranges)
+        if arr.dtype.kind not in "fiu":
+            raise TypeError(
+                f"ranges must be a numeric array (float32/float64), got dtype {arr.dtype}"
+            )
+        if arr.ndim != 1:
+            raise ValueError(
+                f"ranges must be 1-D with {self._laser.count} values, got shape {arr.shape}"
+            )
+        if arr.shape[0] != self._laser.count:
+            raise ValueError(
+                f"ranges has {arr.shape[0]} values but the laser has {self._laser.count} beams"
+            )
+        o = _as_pose(odom, "odom")
+        if stamp is None:
+            t = float(self.steps)
+        else:
+            if isinstance(stamp, bool) or not isinstance(
+                stamp, (int, float, np.integer, np.floating)
+            ):
+                raise TypeError(f"stamp must be a number of seconds, got {stamp!r}")
+            t = float(stamp)
+            if not math.isfinite(t):
+                raise ValueError(f"stamp must be finite, got {t}")
+        if self._last_stamp is not None and t < self._last_stamp:
+            raise ValueError(f"stamps must not decrease: got {t} s after {self._last_stamp} s")
+        x, y, th = self._core.step(np.ascontiguousarray(arr, dtype=np.float64), o, t)
+        self._last_stamp = t
+        return Pose(x, y, th)
+
+    @property
+    def pose(self) -> Pose:
+        """The best particle's current pose (map frame); the initial pose before any step."""
+        traj = self._core.trajectory(None)
+        if len(traj) == 0:
+            return Pose(0.0, 0.0, 0.0)
+        return Pose(*(float(v) for v in traj[-1, 1:]))
+
+    def map(self) -> OccupancyGrid:
+        """The best particle's occupancy grid, cropped to the observed area."""
+        data, prob, res, ox, oy = self._core.map()
+        return OccupancyGrid(data, res, (ox, oy, 0.0), probabilities=prob)
+
+    def trajectory(self, particle: int | None = None) -> np.ndarray:
+        """(n, 4) array of stamp s, x m, y m, theta rad for every step so far, along the current
+        best particle's path (or particle ``particle``'s). Steps the filter did not process
+        follow odometry from the last processed pose."""
+        return self._core.trajectory(particle)
+
+    def particles(self) -> ParticleSet:
+        """The particles' current poses and normalised weights."""
+        poses, weights = self._core.particles()
+        return ParticleSet(poses, weights)
+
+    def diagnostics(self) -> Diagnostics:
+        """What the filter did at the last step."""
+        return Diagnostics(**self._core.diagnostics())
+
+    def map_memory_bytes(self) -> int:
+        """Bytes of map memory held by all particles (tiles shared by particles counted once)."""
+        return self._core.map_memory_bytes()
+
+    def __repr__(self) -> str:
+        return (
+            f"FusionSlam(method={self._config.method!r}, particles={self._config.particles}, "
+            f"steps={self.steps}, processed={self.processed_scans})"
+        )

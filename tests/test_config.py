@@ -1,0 +1,127 @@
+"""SlamConfig defaults and slam_gmapping parameter names."""
+
+from __future__ import annotations
+
+import pytest
+
+from fusion_slam import SlamConfig
+from fusion_slam.config import GMAPPING_NO_EQUIVALENT, GMAPPING_PARAMETERS
+
+# slam_gmapping's parameter names, as listed on its ROS wiki page.
+GMAPPING_NAMES = [
+    "particles",
+    "delta",
+    "maxRange",
+    "maxUrange",
+    "sigma",
+    "kernelSize",
+    "lstep",
+    "astep",
+    "iterations",
+    "lsigma",
+    "ogain",
+    "lskip",
+    "minimumScore",
+    "srr",
+    "srt",
+    "str",
+    "stt",
+    "linearUpdate",
+    "angularUpdate",
+    "temporalUpdate",
+    "resampleThreshold",
+    "llsamplerange",
+    "llsamplestep",
+    "lasamplerange",
+    "lasamplestep",
+    "occ_thresh",
+]
+
+
+def test_every_gmapping_name_is_mapped():
+    assert sorted(GMAPPING_PARAMETERS) == sorted(GMAPPING_NAMES)
+
+
+def test_from_gmapping_maps_values():
+    c = SlamConfig.from_gmapping(
+        {
+            "particles": 50,
+            "delta": 0.1,
+            "maxUrange": 5.5,
+            "sigma": 0.06,
+            "kernelSize": 2,
+            "srr": 0.2,
+            "srt": 0.3,
+            "str": 0.1,
+            "stt": 0.4,
+            "linearUpdate": 0.5,
+            "angularUpdate": 0.25,
+            "temporalUpdate": 3.0,
+            "occ_thresh": 0.3,
+            "lskip": 1,
+            "llsamplerange": 0.02,
+            "minimumScore": 50,
+        }
+    )
+    assert c.method == "gmapping"
+    assert (c.particles, c.resolution, c.max_usable_range, c.score_sigma) == (50, 0.1, 5.5, 0.06)
+    assert c.kernel_size == 2 and c.beam_skip == 1 and c.min_score == 50
+    assert c.alpha3 == pytest.approx(0.04) and c.alpha4 == pytest.approx(0.09)
+    assert c.alpha2 == pytest.approx(0.01) and c.alpha1 == pytest.approx(0.16)
+    assert (c.linear_update, c.angular_update, c.temporal_update) == (0.5, 0.25, 3.0)
+    assert c.occ_threshold == 0.3 and c.sample_range_xy == 0.02
+
+
+def test_from_gmapping_defaults_equal_gmapping_defaults():
+    # slam_gmapping's documented defaults give SlamConfig's own defaults.
+    defaults = {
+        "particles": 30,
+        "delta": 0.05,
+        "sigma": 0.05,
+        "kernelSize": 1,
+        "lstep": 0.05,
+        "astep": 0.05,
+        "iterations": 5,
+        "lsigma": 0.075,
+        "ogain": 3.0,
+        "lskip": 0,
+        "minimumScore": 0.0,
+        "srr": 0.1,
+        "srt": 0.2,
+        "str": 0.1,
+        "stt": 0.2,
+        "linearUpdate": 1.0,
+        "angularUpdate": 0.5,
+        "temporalUpdate": -1.0,
+        "resampleThreshold": 0.5,
+        "llsamplerange": 0.01,
+        "llsamplestep": 0.01,
+        "lasamplerange": 0.005,
+        "lasamplestep": 0.005,
+        "occ_thresh": 0.25,
+    }
+    c = SlamConfig.from_gmapping(defaults, method="fusion")
+    d = SlamConfig()
+    for f in ("alpha1", "alpha2", "alpha3", "alpha4"):
+        assert getattr(c, f) == pytest.approx(getattr(d, f))
+    assert c.replace(alpha1=d.alpha1, alpha2=d.alpha2, alpha3=d.alpha3, alpha4=d.alpha4) == d
+
+
+def test_from_gmapping_rejects_unknown_and_warns_on_ros_only():
+    with pytest.raises(ValueError, match="unknown slam_gmapping parameter 'particle'"):
+        SlamConfig.from_gmapping({"particle": 30})
+    with pytest.raises(TypeError, match="delta"):
+        SlamConfig.from_gmapping({"delta": "fine"})
+    with pytest.raises(ValueError, match="particles"):
+        SlamConfig.from_gmapping({"particles": 0})
+    assert "xmin" in GMAPPING_NO_EQUIVALENT
+    with pytest.warns(UserWarning, match="xmin"):
+        c = SlamConfig.from_gmapping({"xmin": -100.0, "particles": 5})
+    assert c.particles == 5
+
+
+def test_from_dict_and_to_dict_round_trip():
+    c = SlamConfig(method="rbpf", particles=7, fused_weight=False)
+    assert SlamConfig.from_dict(c.to_dict()) == c
+    with pytest.raises(ValueError, match="unknown SlamConfig"):
+        SlamConfig.from_dict({"partcles": 3})

@@ -1,0 +1,87 @@
+"""Map save -> reload round trip, read back with the test's own PGM/YAML parsing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from _room import LASER, room_segments, scan
+from fusion_slam import FusionSlam, OccupancyGrid, SlamConfig
+
+
+def _read_pgm(path):
+    raw = path.read_bytes()
+    # header: magic, optional comments, width height, maxval, one whitespace, pixels
+    lines = []
+    pos = 0
+    while len(lines) < 3:
+        end = raw.index(b"\n", pos)
+        line = raw[pos:end]
+        pos = end + 1
+        if not line.startswith(b"#"):
+            lines.append(line)
+    assert lines[0] == b"P5"
+    w, h = (int(v) for v in lines[1].split())
+    assert int(lines[2]) == 255
+    return np.frombuffer(raw[pos:], dtype=np.uint8).reshape(h, w)
+
+
+@pytest.fixture(scope="module")
+def slam():
+    segs = room_segments()
+    s = FusionSlam(SlamConfig(particles=3, linear_update=0.2), LASER)
+    for i, x in enumerate(np.linspace(1.0, 3.0, 12)):
+        pose = (float(x), 0.8, 0.0)
+        s.step(scan(segs, pose), pose, stamp=float(i))
+    return s
+
+
+def test_save_writes_map_server_files(slam, tmp_path):
+    grid = slam.map()
+    pgm, yml = grid.save(tmp_path / "out" / "map")
+    assert pgm.name == "map.pgm" and yml.name == "map.yaml"
+    meta = yaml.safe_load(yml.read_text())
+    assert meta["image"] == "map.pgm"
+    assert meta["resolution"] == pytest.approx(0.05)
+    assert meta["origin"] == pytest.approx(list(grid.origin))
+    assert meta["negate"] == 0
+    assert 0 < meta["free_thresh"] < meta["occupied_thresh"] < 1
+    img = _read_pgm(pgm)
+    assert img.shape == grid.data.shape
+    # Image row 0 is the top of the map (highest y): flip back and compare cell by cell.
+    cells = img[::-1]
+    np.testing.assert_array_equal(cells == 0, grid.data == 100)
+    np.testing.assert_array_equal(cells == 254, grid.data == 0)
+    np.testing.assert_array_equal(cells == 205, grid.data == -1)
+    # map_server's trinary rule on these pixels gives back the same cells.
+    p = (255.0 - img) / 255.0
+    assert np.all((p > meta["occupied_thresh"]) == (img == 0))
+    assert np.all((p < meta["free_thresh"]) == (img == 254))
+
+
+def test_load_round_trip(slam, tmp_path):
+    grid = slam.map()
+    _, yml = grid.save(tmp_path / "m.pgm")
+    back = OccupancyGrid.load(yml)
+    np.testing.assert_array_equal(back.data, grid.data)
+    assert back.resolution == grid.resolution
+    assert back.origin == pytest.approx(grid.origin)
+
+
+def test_map_geometry_matches_the_room(slam):
+    grid = slam.map()
+    # The wall at y = 0.02 lies in the row whose centre is nearest; cells below it unknown.
+    col, row = grid.world_to_cell(2.0, 0.02)
+    assert grid.data[row, col] == 100
+    col, row = grid.world_to_cell(2.0, 0.5)
+    assert grid.data[row, col] == 0
+    p = grid.probabilities()
+    assert np.isnan(p[grid.data == -1]).all()
+    assert (p[grid.data == 100] > slam.config.occ_threshold).all()
+
+
+def test_empty_map_before_first_scan():
+    s = FusionSlam(SlamConfig(particles=2), LASER)
+    g = s.map()
+    assert g.data.shape == (0, 0)
