@@ -29,6 +29,7 @@
 
 pub mod controller;
 pub mod error;
+pub mod fan;
 pub mod lidar;
 pub mod odometry;
 pub mod pose;
@@ -43,6 +44,7 @@ pub mod worlds;
 
 pub use controller::{FollowerConfig, WaypointFollower};
 pub use error::SimError;
+pub use fan::BeamFan;
 pub use lidar::LidarSpec;
 pub use odometry::{OdometryNoise, WheelOdometry};
 pub use pose::{wrap_angle, Pose2};

@@ -1,6 +1,7 @@
 //! 2D lidar models: beam geometry, range limits, rate and Gaussian range noise.
 
 use crate::error::SimError;
+use crate::fan::BeamFan;
 use crate::pose::Pose2;
 use crate::rng::Pcg32;
 use crate::world::World;
@@ -120,43 +121,46 @@ impl LidarSpec {
         robot.compose(&self.offset)
     }
 
+    /// The beam directions of this lidar (build once, scan many times).
+    pub fn beam_fan(&self) -> BeamFan {
+        BeamFan::new(self.angle_min, self.angle_increment, self.count)
+    }
+
     /// Simulates one scan from a robot at `robot` into `ranges` (`count` values, metres), with
-    /// noise drawn from `rng` (one draw per beam, whether it returns or not).
+    /// noise drawn from `rng` (one draw per beam, whether it returns or not, so the noise of a
+    /// beam does not depend on the geometry). `fan` must be [`LidarSpec::beam_fan`].
     ///
     /// # Panics
-    /// If `ranges.len() != count`.
-    pub fn scan_into(&self, world: &World, robot: &Pose2, rng: &mut Pcg32, ranges: &mut [f32]) {
+    /// If `ranges` or `fan` do not have `count` beams.
+    pub fn scan_with_fan(
+        &self,
+        world: &World,
+        fan: &BeamFan,
+        robot: &Pose2,
+        rng: &mut Pcg32,
+        ranges: &mut [f32],
+    ) {
         assert_eq!(
             ranges.len(),
             self.count,
             "ranges buffer has the wrong length"
         );
-        let laser = self.laser_pose(robot);
-        let origin = [laser.x, laser.y];
-        let (s0, c0) = (laser.theta + self.angle_min).sin_cos();
-        let (si, ci) = self.angle_increment.sin_cos();
-        // Rotate a unit vector beam by beam; re-anchor with an exact sin_cos every 64 beams to
-        // keep the accumulated rounding far below the 1e-9 rad level.
-        let (mut s, mut c) = (s0, c0);
-        for (k, out) in ranges.iter_mut().enumerate() {
-            if k % 64 == 0 && k > 0 {
-                let a = laser.theta + self.angle_min + k as f64 * self.angle_increment;
-                (s, c) = a.sin_cos();
-            }
+        let mut distances = vec![0.0; self.count];
+        world.cast_fan(&self.laser_pose(robot), fan, self.range_max, &mut distances);
+        for (out, d) in ranges.iter_mut().zip(distances) {
             let noise = rng.normal(self.range_noise_std);
-            *out = match world.cast_ray(origin, [c, s], self.range_max) {
-                Some(d) if d >= self.range_min => {
-                    let r = d + noise;
-                    if r >= self.range_min && r < self.range_max {
-                        r as f32
-                    } else {
-                        f32::INFINITY
-                    }
-                }
-                _ => f32::INFINITY,
+            let r = d + noise;
+            *out = if d >= self.range_min && r >= self.range_min && r < self.range_max {
+                r as f32
+            } else {
+                f32::INFINITY
             };
-            (s, c) = (s * ci + c * si, c * ci - s * si);
         }
+    }
+
+    /// Simulates one scan into `ranges` (see [`LidarSpec::scan_with_fan`]).
+    pub fn scan_into(&self, world: &World, robot: &Pose2, rng: &mut Pcg32, ranges: &mut [f32]) {
+        self.scan_with_fan(world, &self.beam_fan(), robot, rng, ranges);
     }
 
     /// Simulates one scan (see [`LidarSpec::scan_into`]).

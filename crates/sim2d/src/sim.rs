@@ -6,6 +6,7 @@ use rayon::prelude::*;
 
 use crate::controller::{FollowerConfig, WaypointFollower};
 use crate::error::SimError;
+use crate::fan::BeamFan;
 use crate::lidar::LidarSpec;
 use crate::odometry::{OdometryNoise, WheelOdometry};
 use crate::pose::Pose2;
@@ -128,6 +129,7 @@ impl RouteRun {
 pub struct Simulator {
     world: Arc<World>,
     config: SimConfig,
+    fan: BeamFan,
     robot: DiffDriveRobot,
     odometry: WheelOdometry,
     steps_per_frame: u64,
@@ -146,6 +148,7 @@ impl Simulator {
         let period = 1.0 / config.lidar.rate_hz;
         let steps_per_frame = (period / config.max_physics_dt - 1e-9).ceil().max(1.0) as u64;
         Ok(Self {
+            fan: config.lidar.beam_fan(),
             world,
             config,
             robot,
@@ -250,7 +253,15 @@ impl Simulator {
             splitmix64(self.config.seed).wrapping_add(state.index),
             STREAM_LIDAR,
         );
-        self.config.lidar.scan(&self.world, &state.truth, &mut rng)
+        let mut ranges = vec![0.0; self.config.lidar.count];
+        self.config.lidar.scan_with_fan(
+            &self.world,
+            &self.fan,
+            &state.truth,
+            &mut rng,
+            &mut ranges,
+        );
+        ranges
     }
 
     /// Scans for many frames, in parallel (rayon); the result does not depend on the number

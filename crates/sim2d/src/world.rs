@@ -271,6 +271,11 @@ impl World {
         (self.bounds_min, self.bounds_max)
     }
 
+    /// The BVH over [`World::surfaces`] (leaf `i` is surface `i`).
+    pub fn bvh(&self) -> &rapier2d::parry::partitioning::Bvh {
+        self.compound.bvh()
+    }
+
     /// The obstacles as one parry shape (a compound of segments and balls, with a BVH).
     pub fn shape(&self) -> SharedShape {
         SharedShape(self.compound.clone())
