@@ -1,0 +1,150 @@
+"""Results as plain data (for ``summary.json``) and as text tables (for the terminal and
+markdown)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import asdict
+from typing import Any
+
+from fusion_slam.eval import ErrorStats, MapAccuracy, RelationsResult, TrajectoryError
+from fusion_slam.pipeline.metrics import RPE_DELTA_M, TrajectoryMetrics
+
+__all__ = [
+    "jsonable",
+    "stats_dict",
+    "metrics_dict",
+    "map_accuracy_dict",
+    "metric_rows",
+    "format_table",
+    "mean_std",
+]
+
+_DEG = 180.0 / math.pi
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` with NaN/inf floats replaced by ``None`` and tuples by lists (strict JSON)."""
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [jsonable(v) for v in value]
+    return value
+
+
+def stats_dict(stats: ErrorStats | None, scale: float = 1.0) -> dict[str, Any] | None:
+    """mean, std, min, max, rmse, median, count of ``stats`` times ``scale``."""
+    if stats is None:
+        return None
+    return asdict(stats.scaled(scale) if scale != 1.0 else stats)
+
+
+def _relations_dict(result: RelationsResult, used: int, total: int) -> dict[str, Any]:
+    return {
+        "used": used,
+        "total": total,
+        "translational_m": stats_dict(result.translational),
+        "rotational_deg": stats_dict(result.rotational_deg),
+        "translational_squared_m2": stats_dict(result.translational_squared),
+        "rotational_squared_deg2": stats_dict(result.rotational_squared_deg),
+    }
+
+
+def _trajectory_error_dict(error: TrajectoryError) -> dict[str, Any]:
+    return {
+        "translational_m": stats_dict(error.translational),
+        "rotational_deg": stats_dict(error.rotational, _DEG),
+    }
+
+
+def metrics_dict(metrics: TrajectoryMetrics, prefix: str = "") -> dict[str, Any]:
+    """``{prefix}relations``, ``{prefix}ate``, ``{prefix}rpe`` entries for what was scored."""
+    out: dict[str, Any] = {}
+    if metrics.relations is not None:
+        out[f"{prefix}relations"] = _relations_dict(
+            metrics.relations, metrics.relations_used, metrics.relations_total
+        )
+    if metrics.ate is not None:
+        ate = _trajectory_error_dict(metrics.ate)
+        ate["aligned"] = metrics.aligned
+        ate["alignment"] = list(metrics.ate.alignment) if metrics.ate.alignment else None
+        out[f"{prefix}ate"] = ate
+    if metrics.rpe is not None:
+        rpe = _trajectory_error_dict(metrics.rpe)
+        rpe["delta_m"] = RPE_DELTA_M
+        out[f"{prefix}rpe"] = rpe
+    return out
+
+
+def map_accuracy_dict(accuracy: MapAccuracy) -> dict[str, Any]:
+    """The map accuracy as plain data (``mean_distance_m`` is the headline distance)."""
+    return {
+        "tolerance_m": accuracy.tolerance,
+        "precision": accuracy.precision,
+        "recall": accuracy.recall,
+        "f1": accuracy.f1,
+        "mean_distance_m": accuracy.distance.mean if accuracy.distance else None,
+        "distance_m": stats_dict(accuracy.distance),
+        "estimated_occupied": accuracy.estimated_occupied,
+        "true_occupied": accuracy.true_occupied,
+        "true_observable": accuracy.true_observable,
+    }
+
+
+def mean_std(stats: ErrorStats | None, digits: int = 4) -> str:
+    """``"mean ± std"`` with ``digits`` decimals, ``"-"`` for ``None``."""
+    if stats is None:
+        return "-"
+    std = "nan" if math.isnan(stats.std) else f"{stats.std:.{digits}f}"
+    return f"{stats.mean:.{digits}f} ± {std}"
+
+
+def metric_rows(metrics: TrajectoryMetrics) -> list[tuple[str, str]]:
+    """(metric, value) rows for a terminal table."""
+    rows: list[tuple[str, str]] = []
+    r = metrics.relations
+    if r is not None:
+        rows += [
+            (
+                f"relations: abs trans [m] (N={r.translational.count} of "
+                f"{metrics.relations_total})",
+                f"{mean_std(r.translational)}  (max {r.translational.max:.4f})",
+            ),
+            ("relations: abs rot [deg]", f"{mean_std(r.rotational_deg, 3)}"),
+            ("relations: sq trans [m²]", mean_std(r.translational_squared, 5)),
+            ("relations: sq rot [deg²]", mean_std(r.rotational_squared_deg, 3)),
+        ]
+    if metrics.ate is not None:
+        kind = "ATE (SE(2)-aligned)" if metrics.aligned else "ATE"
+        rows += [
+            (f"{kind} RMSE [m]", f"{metrics.ate.rmse:.4f}"),
+            (f"{kind} trans [m]", f"{mean_std(metrics.ate.translational)}"),
+            (f"{kind} rot [deg]", mean_std(metrics.ate.rotational.scaled(_DEG), 3)),
+        ]
+    if metrics.rpe is not None:
+        rows += [
+            (f"RPE per {RPE_DELTA_M:g} m: trans [m]", mean_std(metrics.rpe.translational)),
+            (
+                f"RPE per {RPE_DELTA_M:g} m: rot [deg]",
+                mean_std(metrics.rpe.rotational.scaled(_DEG), 3),
+            ),
+        ]
+    return rows
+
+
+def format_table(
+    headers: Sequence[str], rows: Sequence[Sequence[str]], *, markdown: bool = False
+) -> str:
+    """A text table with aligned columns, or a GitHub markdown table."""
+    cells = [list(headers)] + [[str(c) for c in row] for row in rows]
+    widths = [max(len(row[i]) for row in cells) for i in range(len(headers))]
+    if markdown:
+        lines = ["| " + " | ".join(cells[0]) + " |", "|" + "|".join("---" for _ in headers) + "|"]
+        lines += ["| " + " | ".join(row) + " |" for row in cells[1:]]
+        return "\n".join(lines)
+    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) for row in cells]
+    lines.insert(1, "  ".join("-" * w for w in widths))
+    return "\n".join(line.rstrip() for line in lines)

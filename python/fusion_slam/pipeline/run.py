@@ -1,0 +1,250 @@
+"""`run_pipeline`: one SLAM run over an input, timed and scored."""
+
+from __future__ import annotations
+
+import os
+import resource
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fusion_slam.config import SlamConfig
+from fusion_slam.eval import MapAccuracy, Relations, read_relations
+from fusion_slam.grid import OccupancyGrid
+from fusion_slam.io.carmen import monotone_stamps
+from fusion_slam.pipeline.config_file import build_config
+from fusion_slam.pipeline.diagnostics import DiagnosticsLog
+from fusion_slam.pipeline.errors import InputError
+from fusion_slam.pipeline.metrics import (
+    TrajectoryMetrics,
+    evaluate_map,
+    evaluate_trajectory,
+    odometry_from,
+)
+from fusion_slam.pipeline.sources import Source, open_source
+from fusion_slam.slam import FusionSlam
+
+__all__ = ["PipelineResult", "run_pipeline", "run_filter", "load_relations", "peak_rss_mb"]
+
+
+def peak_rss_mb() -> float:
+    """Peak resident set size of this process so far, MB (``ru_maxrss``; KiB on Linux)."""
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return peak / (1024.0 * 1024.0) if sys.platform == "darwin" else peak / 1024.0
+
+
+@dataclass
+class PipelineResult:
+    """Everything one run produced.
+
+    Attributes:
+        source: the input.
+        method: the method name asked for (a key of ``METHOD_PRESETS``).
+        config: the filter's full configuration.
+        poses: estimated robot pose of every scan, (n, 3): x m, y m, theta rad (map frame).
+        odometry: the raw odometry of every scan in the map frame (same start), (n, 3).
+        grid: the best particle's map.
+        diagnostics: the filter's per-step diagnostics.
+        wall_time_s: compute time of the filter over all scans, seconds (reading the input
+            and simulating are not included).
+        processed_scans: scans that passed the update gate.
+        peak_rss_mb: peak resident memory of the process at the end of the run, MB.
+        map_memory_mb: map memory held by all particles at the end, MB (shared tiles once).
+        metrics: the estimate's scores (empty without ground truth).
+        odometry_metrics: the raw odometry's scores, for comparison.
+        map_accuracy: the map's accuracy against the true geometry (simulator), or ``None``.
+        true_grid: the true occupancy grid at the map's resolution (simulator), or ``None``.
+    """
+
+    source: Source
+    method: str
+    config: SlamConfig
+    poses: np.ndarray
+    odometry: np.ndarray
+    grid: OccupancyGrid
+    diagnostics: DiagnosticsLog
+    wall_time_s: float
+    processed_scans: int
+    peak_rss_mb: float
+    map_memory_mb: float
+    metrics: TrajectoryMetrics
+    odometry_metrics: TrajectoryMetrics
+    map_accuracy: MapAccuracy | None = None
+    true_grid: OccupancyGrid | None = None
+
+    @property
+    def scans(self) -> int:
+        """Number of scans fed to the filter."""
+        return int(self.poses.shape[0])
+
+    @property
+    def stamps(self) -> np.ndarray:
+        """The scans' stamps as recorded (seconds), (n,)."""
+        return self.source.stamps
+
+    @property
+    def trajectory(self) -> np.ndarray:
+        """(n, 4): recorded stamp s, x m, y m, theta rad of every scan."""
+        return np.column_stack([self.stamps, self.poses])
+
+    @property
+    def ms_per_processed_scan(self) -> float | None:
+        """Wall time divided by the processed scans, milliseconds (``None`` if none)."""
+        if self.processed_scans == 0:
+            return None
+        return 1e3 * self.wall_time_s / self.processed_scans
+
+
+def load_relations(path: str | os.PathLike[str]) -> Relations:
+    """Read a relations file, turning every problem into :class:`InputError`."""
+    try:
+        return read_relations(path)
+    except FileNotFoundError:
+        raise InputError(f"relations file not found: {path}") from None
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(f"cannot read relations file {path}: {exc}") from None
+
+
+def run_filter(
+    source: Source, config: SlamConfig, *, progress: bool = False, label: str | None = None
+) -> tuple[FusionSlam, DiagnosticsLog, float]:
+    """Feed every scan of ``source`` to a new filter.
+
+    The filter gets the stamps made non-decreasing (:func:`~fusion_slam.io.carmen.
+    monotone_stamps`); it starts at the first true pose when the source has ground truth, else
+    at the first odometry pose.
+
+    Returns:
+        ``(slam, diagnostics, wall_time_s)``.
+    """
+    from tqdm import tqdm
+
+    initial = tuple(source.truth[0]) if source.truth is not None else None
+    slam = FusionSlam(config, source.laser, initial_pose=initial)
+    stamps = monotone_stamps(source.stamps)
+    log = DiagnosticsLog()
+    bar = tqdm(
+        total=len(source.scans),
+        unit="scan",
+        desc=label or config.method,
+        disable=not progress,
+        dynamic_ncols=True,
+        leave=False,
+    )
+    start = time.perf_counter()
+    with bar:
+        for i, (scan, stamp) in enumerate(zip(source.scans, stamps, strict=True)):
+            slam.step(scan.ranges, scan.odom, float(stamp))
+            log.append(slam.diagnostics())
+            if progress and i % 50 == 49:
+                bar.set_postfix(processed=slam.processed_scans, refresh=False)
+                bar.update(50)
+        bar.update(len(source.scans) - bar.n)
+    wall = time.perf_counter() - start
+    return slam, log, wall
+
+
+def run_pipeline(
+    source: str | Source,
+    *,
+    method: str | None = None,
+    particles: int | None = None,
+    config_file: str | os.PathLike[str] | None = None,
+    seed: int = 0,
+    threads: int | None = None,
+    overrides: dict[str, Any] | None = None,
+    relations: str | os.PathLike[str] | Relations | None = None,
+    align: bool = False,
+    duration: float | None = None,
+    route: str = "explore",
+    sim_seed: int | None = None,
+    progress: bool = False,
+) -> PipelineResult:
+    """Run SLAM over an input and score it against whatever ground truth it has.
+
+    Args:
+        source: a CARMEN log path, a bag path, ``sim:WORLD``, or an opened :class:`Source`
+            (to run several methods on the same simulated frames).
+        method: ``rbpf``, ``gmapping``, ``fusion`` or ``improved`` (``None``: the config
+            file's, else ``fusion``).
+        particles: number of particles (``None``: the config file's, else 30).
+        config_file: YAML with SlamConfig or slam_gmapping names (see
+            :mod:`fusion_slam.pipeline.config_file`).
+        seed: the filter's seed.
+        threads: worker threads (0 = one per core); results do not depend on it.
+        overrides: further SlamConfig fields.
+        relations: a relations file or :class:`~fusion_slam.eval.Relations` to score with.
+        align: SE(2)-align the estimate to the truth before the ATE.
+        duration: simulated seconds (``sim:`` only; ``None`` = the whole route).
+        route: simulator route name (``sim:`` only).
+        sim_seed: the simulator's seed (``None`` = ``seed``).
+        progress: show a progress bar (tqdm, on stderr).
+
+    Raises:
+        InputError: any user mistake (missing file, wrong format, bad parameter, unknown
+            world, relations outside the log).
+    """
+    config = build_config(
+        config_file=config_file,
+        method=method,
+        particles=particles,
+        seed=seed,
+        threads=threads,
+        overrides=overrides,
+    )
+    label = method or config.method
+    if isinstance(relations, (str, os.PathLike)):
+        relations = load_relations(relations)
+    if isinstance(source, str):
+        source = open_source(
+            source, sim_seed=seed if sim_seed is None else sim_seed, duration=duration, route=route
+        )
+    slam, log, wall = run_filter(source, config, progress=progress, label=label)
+    poses = np.ascontiguousarray(slam.trajectory()[:, 1:4])
+    start = source.truth[0] if source.truth is not None else source.scan_odometry[0]
+    odometry = odometry_from(start, source.scan_odometry)
+    stamps = source.stamps
+    metrics = evaluate_trajectory(
+        stamps,
+        poses,
+        relations=relations,
+        odometry=source.odometry,
+        truth=source.truth,
+        align=align,
+    )
+    odometry_metrics = evaluate_trajectory(
+        stamps,
+        odometry,
+        relations=relations,
+        odometry=source.odometry,
+        truth=source.truth,
+        align=align,
+    )
+    grid = slam.map()
+    true_grid = source.true_grid_at(config.resolution) if source.true_grid_at else None
+    accuracy = evaluate_map(
+        grid,
+        true_grid=true_grid,
+        surface_distance=source.surface_distance,
+        occupied_threshold=config.occ_threshold,
+    )
+    return PipelineResult(
+        source=source,
+        method=label,
+        config=config,
+        poses=poses,
+        odometry=odometry,
+        grid=grid,
+        diagnostics=log,
+        wall_time_s=wall,
+        processed_scans=slam.processed_scans,
+        peak_rss_mb=peak_rss_mb(),
+        map_memory_mb=slam.map_memory_bytes() / 1e6,
+        metrics=metrics,
+        odometry_metrics=odometry_metrics,
+        map_accuracy=accuracy,
+        true_grid=true_grid,
+    )

@@ -1,0 +1,225 @@
+"""Inputs of the pipeline: a CARMEN log, a ROS bag or a simulated run, as one scan sequence.
+
+``open_source(spec)`` understands:
+
+- ``sim:WORLD`` — a run of :class:`fusion_slam.sim.Simulator` in ``WORLD`` (a built-in world
+  name, see ``Simulator.worlds()``), with ground truth: the true pose of every scan, the true
+  occupancy grid and the exact distance to the true surface;
+- a directory, or a file ending in ``.bag``, ``.db3`` or ``.mcap`` — a ROS 1 / ROS 2 bag
+  (needs the ``bags`` extra);
+- anything else — a CARMEN log, plain, gzip or bzip2 (detected from the content). When the log
+  has ``TRUEPOS`` lines covering every scan, those are the ground truth.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from fusion_slam.grid import OccupancyGrid
+from fusion_slam.io.records import LaserScanRecord
+from fusion_slam.laser import LaserSpec
+from fusion_slam.pipeline.errors import InputError
+
+__all__ = ["Source", "SourceKind", "open_source", "SIM_PREFIX", "BAG_SUFFIXES"]
+
+SourceKind = Literal["carmen", "bag", "sim"]
+
+SIM_PREFIX = "sim:"
+"""Prefix of a simulator input, ``sim:WORLD``."""
+BAG_SUFFIXES = (".bag", ".db3", ".mcap")
+"""File name endings read as ROS bags."""
+
+
+@dataclass
+class Source:
+    """A scan sequence with whatever ground truth came with it.
+
+    Attributes:
+        name: the input as given (a path or ``sim:WORLD``).
+        kind: ``"carmen"``, ``"bag"`` or ``"sim"``.
+        scans: the scans in the order they were recorded; stamps as recorded (seconds, possibly
+            jittering backwards in CARMEN logs).
+        laser: the one laser geometry of all scans.
+        odometry: (m, 4) stamp s, x m, y m, theta rad: the odometry used to move a pose by the
+            odometry increment (relations metric); the scans' own stamps and odometry.
+        truth: (n, 3) true pose of every scan (x m, y m, theta rad), or ``None``.
+        true_grid_at: the true occupancy grid at a resolution in metres (simulator only),
+            else ``None``.
+        surface_distance: exact distance (m) from world points (k, 2) to the true surface
+            (simulator only), else ``None``.
+        description: one line saying what was read.
+    """
+
+    name: str
+    kind: SourceKind
+    scans: list[LaserScanRecord]
+    laser: LaserSpec
+    odometry: np.ndarray
+    truth: np.ndarray | None = None
+    true_grid_at: Callable[[float], OccupancyGrid] | None = None
+    surface_distance: Callable[[np.ndarray], np.ndarray] | None = None
+    description: str = ""
+
+    @property
+    def stamps(self) -> np.ndarray:
+        """The scans' stamps as recorded, seconds, shape (n,)."""
+        return np.array([s.stamp for s in self.scans], dtype=np.float64)
+
+    @property
+    def scan_odometry(self) -> np.ndarray:
+        """The scans' odometry poses, (n, 3): x m, y m, theta rad."""
+        return np.array([s.odom for s in self.scans], dtype=np.float64).reshape(-1, 3)
+
+
+def _common_laser(scans: list[LaserScanRecord], name: str) -> LaserSpec:
+    if not scans:
+        raise InputError(f"{name}: no laser scans found (is it a CARMEN log or a ROS bag?)")
+    laser = scans[0].laser
+    for i, scan in enumerate(scans):
+        if scan.laser != laser:
+            raise InputError(
+                f"{name}: the laser geometry changes at scan {i} ({scan.laser} after {laser}); "
+                "one geometry per run is supported"
+            )
+    return laser
+
+
+def _odometry_table(scans: list[LaserScanRecord]) -> np.ndarray:
+    return np.array([(s.stamp, *s.odom) for s in scans], dtype=np.float64).reshape(-1, 4)
+
+
+def _truth_of(scans: list[LaserScanRecord]) -> np.ndarray | None:
+    if scans and all(s.truth is not None for s in scans):
+        return np.array([s.truth for s in scans], dtype=np.float64).reshape(-1, 3)
+    return None
+
+
+def _open_carmen(path: Path, name: str) -> Source:
+    from fusion_slam.io.carmen import read_carmen
+
+    try:
+        log = read_carmen(path)
+    except UnicodeDecodeError:
+        raise InputError(f"{name}: not a CARMEN log (binary content)") from None
+    except (EOFError, OSError, ValueError) as exc:
+        # OSError also covers corrupt gzip/bzip2 streams.
+        raise InputError(f"{name}: cannot read as a CARMEN log: {exc}") from None
+    laser = _common_laser(log.scans, name)
+    extra = f", {log.out_of_order_scans} out-of-order stamps" if log.out_of_order_scans else ""
+    return Source(
+        name=name,
+        kind="carmen",
+        scans=log.scans,
+        laser=laser,
+        odometry=_odometry_table(log.scans),
+        truth=_truth_of(log.scans),
+        description=f"CARMEN log: {len(log.scans)} scans x {laser.count} beams{extra}",
+    )
+
+
+def _open_bag(path: Path, name: str) -> Source:
+    from fusion_slam.io.rosbag import read_bag
+
+    try:
+        bag = read_bag(path)
+    except ImportError as exc:
+        raise InputError(str(exc).splitlines()[0]) from None
+    except (OSError, ValueError, KeyError) as exc:
+        raise InputError(f"{name}: cannot read as a ROS bag: {exc}") from None
+    except Exception as exc:  # rosbags raises its own error types for damaged bags
+        if type(exc).__module__.startswith("rosbags"):
+            raise InputError(f"{name}: cannot read as a ROS bag: {exc}") from None
+        raise
+    laser = _common_laser(bag.scans, name)
+    return Source(
+        name=name,
+        kind="bag",
+        scans=bag.scans,
+        laser=laser,
+        odometry=_odometry_table(bag.scans),
+        description=(
+            f"ROS bag: {len(bag.scans)} scans on {bag.scan_topic}, odometry from "
+            f"{bag.odometry_source}"
+        ),
+    )
+
+
+def _open_sim(world: str, name: str, *, seed: int, duration: float | None, route: str) -> Source:
+    try:
+        from fusion_slam.sim import Simulator
+    except ImportError as exc:
+        raise InputError(f"the simulator is not available in this build: {exc}") from None
+    if not world:
+        raise InputError(f"{name}: give a world, e.g. sim:turtlebot3_house")
+    worlds = list(Simulator.worlds())
+    if world not in worlds and not Path(world).is_file():
+        raise InputError(f"unknown simulator world {world!r}; known worlds: {', '.join(worlds)}")
+    if duration is not None and not (math.isfinite(duration) and duration > 0):
+        raise InputError(f"duration must be a positive number of seconds, got {duration}")
+    try:
+        sim: Any = Simulator(world=world, seed=seed)
+        laser = sim.laser
+        scans = [
+            LaserScanRecord(
+                stamp=float(frame.stamp),
+                ranges=np.asarray(frame.ranges, dtype=np.float32),
+                odom=tuple(frame.odom),
+                laser=laser,
+                truth=tuple(frame.truth),
+            )
+            for frame in sim.run(route=route, duration=duration)
+        ]
+    except (ValueError, TypeError, KeyError) as exc:
+        raise InputError(f"{name}: {exc}") from None
+    if not scans:
+        raise InputError(f"{name}: the simulation produced no scans")
+    return Source(
+        name=name,
+        kind="sim",
+        scans=scans,
+        laser=laser,
+        odometry=_odometry_table(scans),
+        truth=_truth_of(scans),
+        true_grid_at=lambda resolution: sim.true_grid(resolution=resolution),
+        surface_distance=sim.distance_to_surface,
+        description=(
+            f"simulated {world}, route {route!r}, seed {seed}: {len(scans)} scans over "
+            f"{scans[-1].stamp - scans[0].stamp:.1f} s"
+        ),
+    )
+
+
+def open_source(
+    spec: str,
+    *,
+    sim_seed: int = 0,
+    duration: float | None = None,
+    route: str = "explore",
+) -> Source:
+    """Read or simulate an input (see the module docs).
+
+    Args:
+        spec: a CARMEN log path, a bag path, or ``sim:WORLD``.
+        sim_seed: the simulator's seed (noise of ranges and odometry).
+        duration: simulated seconds (``None``: until the route is done); simulator only.
+        route: the simulator's route name; simulator only.
+
+    Raises:
+        InputError: missing file, unreadable or wrong format, unknown world, no scans.
+    """
+    if spec.startswith(SIM_PREFIX):
+        return _open_sim(
+            spec[len(SIM_PREFIX) :], spec, seed=sim_seed, duration=duration, route=route
+        )
+    path = Path(spec)
+    if not path.exists():
+        raise InputError(f"input not found: {spec}")
+    if path.is_dir() or path.suffix.lower() in BAG_SUFFIXES:
+        return _open_bag(path, spec)
+    return _open_carmen(path, spec)
