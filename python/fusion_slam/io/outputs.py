@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Collection
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -28,7 +29,13 @@ from fusion_slam.io.tum import write_tum
 if TYPE_CHECKING:
     from fusion_slam.pipeline.run import PipelineResult
 
-__all__ = ["summary_dict", "write_summary", "write_outputs", "write_diagnostics_csv"]
+__all__ = [
+    "OUTPUT_ROLES",
+    "summary_dict",
+    "write_summary",
+    "write_outputs",
+    "write_diagnostics_csv",
+]
 
 
 def summary_dict(result: PipelineResult) -> dict[str, Any]:
@@ -84,34 +91,70 @@ def write_diagnostics_csv(path: str | os.PathLike[str], result: PipelineResult) 
     return Path(path)
 
 
+OUTPUT_ROLES = (
+    "trajectory",
+    "odometry",
+    "truth",
+    "corrected",
+    "map",
+    "map_yaml",
+    "figure",
+    "diagnostics",
+    "summary",
+)
+"""The files :func:`write_outputs` can write, by role (``map`` and ``map_yaml`` go together)."""
+
+
 def write_outputs(
-    result: PipelineResult, out_dir: str | os.PathLike[str], *, figure: bool = True
+    result: PipelineResult,
+    out_dir: str | os.PathLike[str],
+    *,
+    figure: bool = True,
+    files: Collection[str] | None = None,
 ) -> dict[str, Path]:
-    """Writes every output file of ``result`` into ``out_dir`` (created if needed; see the
-    module docs). ``figure=False`` skips ``map.png``. Returns file role → path."""
+    """Writes the output files of ``result`` into ``out_dir`` (created if needed; see the
+    module docs).
+
+    Args:
+        result: the run.
+        out_dir: the directory.
+        figure: ``False`` skips ``map.png``.
+        files: the roles to write (see :data:`OUTPUT_ROLES`); ``None`` = all.
+
+    Returns:
+        role → path of every file written.
+    """
     from fusion_slam.plotting import MapPanel, save_map_figure
 
+    wanted = set(OUTPUT_ROLES if files is None else files)
+    unknown = wanted - set(OUTPUT_ROLES)
+    if unknown:
+        raise ValueError(f"unknown output roles {sorted(unknown)}; known: {OUTPUT_ROLES}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    files: dict[str, Path] = {}
+    written: dict[str, Path] = {}
     stamps = result.stamps
-    files["trajectory"] = out / "trajectory.tum"
-    write_tum(files["trajectory"], stamps, result.poses)
-    files["odometry"] = out / "odometry.tum"
-    write_tum(files["odometry"], stamps, result.odometry)
     truth = result.source.truth
-    if truth is not None:
-        files["truth"] = out / "truth.tum"
-        write_tum(files["truth"], stamps, truth)
-    files["corrected"] = out / "corrected.clf"
-    write_carmen_corrected(files["corrected"], stamps, result.poses, result.source.scans)
-    files["map"], files["map_yaml"] = result.grid.save(out / "map")
-    if figure:
+    if "trajectory" in wanted:
+        written["trajectory"] = out / "trajectory.tum"
+        write_tum(written["trajectory"], stamps, result.poses)
+    if "odometry" in wanted:
+        written["odometry"] = out / "odometry.tum"
+        write_tum(written["odometry"], stamps, result.odometry)
+    if "truth" in wanted and truth is not None:
+        written["truth"] = out / "truth.tum"
+        write_tum(written["truth"], stamps, truth)
+    if "corrected" in wanted:
+        written["corrected"] = out / "corrected.clf"
+        write_carmen_corrected(written["corrected"], stamps, result.poses, result.source.scans)
+    if "map" in wanted or "map_yaml" in wanted:
+        written["map"], written["map_yaml"] = result.grid.save(out / "map")
+    if figure and "figure" in wanted:
         tracks: dict[str, np.ndarray] = {"odometry": result.odometry}
         if truth is not None:
             tracks["true"] = truth
         tracks[f"{result.method} estimate"] = result.poses
-        files["figure"] = save_map_figure(
+        written["figure"] = save_map_figure(
             out / "map.png",
             MapPanel(
                 f"{result.method}, {result.config.particles} particles — {result.source.name}",
@@ -119,8 +162,10 @@ def write_outputs(
                 tracks,
             ),
         )
-    files["diagnostics"] = write_diagnostics_csv(out / "diagnostics.csv", result)
-    summary = summary_dict(result)
-    summary["files"] = sorted(p.name for p in files.values()) + ["summary.json"]
-    files["summary"] = write_summary(out / "summary.json", summary)
-    return files
+    if "diagnostics" in wanted:
+        written["diagnostics"] = write_diagnostics_csv(out / "diagnostics.csv", result)
+    if "summary" in wanted:
+        summary = summary_dict(result)
+        summary["files"] = sorted([p.name for p in written.values()] + ["summary.json"])
+        written["summary"] = write_summary(out / "summary.json", summary)
+    return written

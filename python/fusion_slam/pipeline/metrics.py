@@ -38,6 +38,7 @@ __all__ = [
     "RPE_DELTA_M",
     "MAP_TOLERANCE_M",
     "relations_within",
+    "overlapping_relations",
     "evaluate_trajectory",
     "evaluate_map",
     "odometry_from",
@@ -88,6 +89,19 @@ def relations_within(
     return Relations(t1=relations.t1[keep], t2=relations.t2[keep], poses=relations.poses[keep])
 
 
+def overlapping_relations(relations: Relations, stamps: ArrayLike) -> Relations:
+    """:func:`relations_within`, raising :class:`InputError` when no relation is left (the
+    relations belong to another log)."""
+    inside = relations_within(relations, stamps)
+    if len(inside) == 0:
+        s = np.asarray(stamps, dtype=np.float64)
+        raise InputError(
+            f"none of the {len(relations)} relations lies within the trajectory's time span "
+            f"({s.min():.3f} … {s.max():.3f} s): relations of another log?"
+        )
+    return inside
+
+
 def odometry_from(start: ArrayLike, odometry: ArrayLike) -> np.ndarray:
     """Odometry poses (n, 3) re-expressed so that the first one is ``start`` (x m, y m,
     theta rad): the raw-odometry trajectory in the map frame, for comparison."""
@@ -127,13 +141,8 @@ def evaluate_trajectory(
     relations_result = None
     if relations is not None:
         total = len(relations)
-        inside = relations_within(relations, stamps_arr)
+        inside = overlapping_relations(relations, stamps_arr)
         used = len(inside)
-        if used == 0:
-            raise InputError(
-                f"none of the {total} relations lies within the trajectory's time span "
-                f"({stamps_arr.min():.3f} … {stamps_arr.max():.3f} s): wrong relations file?"
-            )
         try:
             relations_result = evaluate_relations(inside, stamps_arr, poses_arr, odometry=odometry)
         except ValueError as exc:

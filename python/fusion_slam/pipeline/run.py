@@ -23,6 +23,7 @@ from fusion_slam.pipeline.metrics import (
     evaluate_map,
     evaluate_trajectory,
     odometry_from,
+    overlapping_relations,
 )
 from fusion_slam.pipeline.sources import Source, open_source
 from fusion_slam.slam import FusionSlam
@@ -202,6 +203,8 @@ def run_pipeline(
         source = open_source(
             source, sim_seed=seed if sim_seed is None else sim_seed, duration=duration, route=route
         )
+    if relations is not None:
+        overlapping_relations(relations, source.stamps)  # fail before the long part
     slam, log, wall = run_filter(source, config, progress=progress, label=label)
     poses = np.ascontiguousarray(slam.trajectory()[:, 1:4])
     start = source.truth[0] if source.truth is not None else source.scan_odometry[0]

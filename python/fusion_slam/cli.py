@@ -1,0 +1,707 @@
+"""The ``fusion-slam`` command line: ``demo``, ``run``, ``eval`` and ``compare``.
+
+Results go to stdout, progress and notes to stderr. A user mistake (missing file, wrong format,
+bad parameter, unknown world) prints one line ``fusion-slam: error: ...`` on stderr and exits
+with a non-zero code (2 for bad command-line syntax, 1 otherwise), never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+import warnings
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, NoReturn, TextIO
+
+import numpy as np
+
+from fusion_slam.pipeline import METHODS, InputError, PipelineResult, open_source, run_pipeline
+from fusion_slam.pipeline.metrics import RPE_DELTA_M
+from fusion_slam.pipeline.report import format_table, mean_std, metric_rows
+
+__all__ = ["main", "DEMO_WORLD", "DEMO_PARTICLES"]
+
+PROG = "fusion-slam"
+DEMO_WORLD = "turtlebot3_house"
+"""The simulator world ``fusion-slam demo`` maps."""
+DEMO_PARTICLES = 30
+"""Particles of ``fusion-slam demo`` (keeps it well under a minute on 2 cores)."""
+DEMO_FILES = ("trajectory", "truth", "map", "map_yaml", "figure", "summary")
+"""Output roles ``fusion-slam demo`` writes (see :mod:`fusion_slam.io.outputs`)."""
+
+
+class _UsageError(Exception):
+    """Bad command-line syntax (raised instead of argparse's multi-line exit)."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise _UsageError(f"{message} (see '{self.prog} --help')")
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
+    return value
+
+
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(value) and value > 0):
+        raise argparse.ArgumentTypeError(f"must be a positive number, got {text}")
+    return value
+
+
+def _method_list(text: str) -> list[str]:
+    methods = [m.strip() for m in text.split(",") if m.strip()]
+    unknown = [m for m in methods if m not in METHODS]
+    if unknown or not methods:
+        raise argparse.ArgumentTypeError(
+            f"unknown method(s) {unknown or text!r}; choose from {', '.join(METHODS)}"
+        )
+    if len(set(methods)) != len(methods):
+        raise argparse.ArgumentTypeError(f"a method is listed twice: {text!r}")
+    return methods
+
+
+def _assignment(text: str) -> tuple[str, Any]:
+    import yaml
+
+    name, sep, value = text.partition("=")
+    if not sep or not name.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
+    try:
+        parsed = yaml.safe_load(value)
+    except yaml.YAMLError:
+        parsed = value
+    return name.strip(), parsed
+
+
+# -- parser ----------------------------------------------------------------------------------
+
+
+def _add_output_options(p: argparse.ArgumentParser, default_out: str) -> None:
+    p.add_argument(
+        "--out",
+        metavar="DIR",
+        default=default_out,
+        help=f"output directory, created if needed (default: {default_out})",
+    )
+    shown = p.add_mutually_exclusive_group()
+    shown.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=None,
+        help="show a progress bar (default: only when stdout and stderr are terminals)",
+    )
+    shown.add_argument(
+        "-q",
+        "--quiet",
+        action="store_true",
+        help="no progress bar and no notes on stderr; results are still printed",
+    )
+
+
+def _add_filter_options(p: argparse.ArgumentParser, *, particles_default: int | None) -> None:
+    default = "the config file's, else 30" if particles_default is None else particles_default
+    p.add_argument(
+        "--particles",
+        metavar="N",
+        type=_positive_int,
+        default=particles_default,
+        help=f"number of particles (default: {default})",
+    )
+    p.add_argument(
+        "--seed", metavar="N", type=_non_negative_int, default=0, help="random seed (default 0)"
+    )
+    p.add_argument(
+        "--threads",
+        metavar="N",
+        type=_non_negative_int,
+        default=None,
+        help="worker threads, 0 = one per core (default); results do not depend on it",
+    )
+
+
+def _add_truth_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--relations",
+        metavar="FILE",
+        help="score with a relations file (Kümmerle et al. 2009; only the relations within "
+        "the input's time span are used)",
+    )
+    p.add_argument(
+        "--align",
+        action="store_true",
+        help="SE(2)-align the estimate to the ground truth before the ATE (default: no "
+        "alignment; runs start at the true pose)",
+    )
+
+
+def _add_advanced_options(p: argparse.ArgumentParser, *, what: str) -> None:
+    g = p.add_argument_group("advanced")
+    if what != "demo":
+        g.add_argument(
+            "--config",
+            metavar="FILE",
+            help="YAML file of SlamConfig field names or slam_gmapping parameter names (put "
+            "them under a top-level 'fusion_slam:' or 'slam_gmapping:' key, or use one kind "
+            "only); command-line options override it",
+        )
+    g.add_argument(
+        "--set",
+        metavar="NAME=VALUE",
+        type=_assignment,
+        action="append",
+        default=[],
+        help="set a SlamConfig field, e.g. --set linear_update=0.5 (repeatable; overrides all)",
+    )
+    g.add_argument(
+        "--duration",
+        metavar="S",
+        type=_positive_float,
+        help="simulated seconds (sim: inputs; default: the whole route)",
+    )
+    g.add_argument(
+        "--route", default="explore", help="simulator route (sim: inputs; default: explore)"
+    )
+    g.add_argument(
+        "--sim-seed",
+        metavar="N",
+        type=_non_negative_int,
+        help="simulator seed (sim: inputs; default: --seed)",
+    )
+    g.add_argument("--no-figure", action="store_true", help="do not draw the PNG figure(s)")
+
+
+_INPUT_HELP = (
+    "a CARMEN log (.clf, .clf.gz, .clf.bz2), a ROS bag (.bag file or ROS 2 directory; needs "
+    "the 'bags' extra) or sim:WORLD (the simulator, with ground truth)"
+)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``fusion-slam``."""
+    parser = _Parser(
+        prog=PROG,
+        description="Particle-filter 2D laser SLAM (rbpf, gmapping, fusion) on logs, bags and "
+        "a TurtleBot simulator, with accuracy metrics.",
+        epilog="Run 'fusion-slam COMMAND --help' for a command's options.",
+    )
+    from fusion_slam import __version__
+
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    commands.required = True
+
+    demo = commands.add_parser(
+        "demo",
+        help=f"map the simulated {DEMO_WORLD} with the fusion filter",
+        description=f"Maps the simulated {DEMO_WORLD} with the fusion filter and writes "
+        "map.pgm + map.yaml (ROS map_server), map.png (with the true and estimated "
+        "trajectories), trajectory.tum, truth.tum and summary.json; prints the trajectory "
+        "error against ground truth (and raw odometry's) and the compute time.",
+    )
+    _add_filter_options(demo, particles_default=DEMO_PARTICLES)
+    _add_output_options(demo, ".")
+    _add_advanced_options(demo, what="demo")
+    demo.set_defaults(handler=_cmd_demo)
+
+    run = commands.add_parser(
+        "run",
+        help="run SLAM over a log, a bag or a simulated world",
+        description="Runs one filter over INPUT and writes trajectory.tum, odometry.tum, "
+        "truth.tum (with ground truth), corrected.clf, map.pgm + map.yaml, map.png, "
+        "diagnostics.csv and summary.json into --out; prints timing, memory and the metrics "
+        "the ground truth allows (relations with --relations; ATE, RPE and map accuracy for "
+        "sim: inputs).",
+    )
+    run.add_argument("input", metavar="INPUT", help=_INPUT_HELP)
+    run.add_argument(
+        "--method",
+        choices=METHODS,
+        default=None,
+        help="filter (default: the config file's, else fusion); 'improved' is fusion with "
+        "the fused weight and resampling off (Grisetti et al. 2007)",
+    )
+    _add_filter_options(run, particles_default=None)
+    _add_truth_options(run)
+    _add_output_options(run, ".")
+    _add_advanced_options(run, what="run")
+    run.set_defaults(handler=_cmd_run)
+
+    compare = commands.add_parser(
+        "compare",
+        help="run several methods on the same input and compare them",
+        description="Runs each method on the same INPUT (a simulated run is simulated once), "
+        "writes each method's outputs into --out/METHOD/, a table into compare.md and "
+        "compare.json, and the maps side by side into compare.png.",
+    )
+    compare.add_argument("input", metavar="INPUT", help=_INPUT_HELP)
+    compare.add_argument(
+        "--methods",
+        type=_method_list,
+        default=["rbpf", "gmapping", "fusion"],
+        metavar="LIST",
+        help=f"comma-separated methods from {', '.join(METHODS)} (default: rbpf,gmapping,fusion)",
+    )
+    _add_filter_options(compare, particles_default=None)
+    _add_truth_options(compare)
+    _add_output_options(compare, ".")
+    _add_advanced_options(compare, what="compare")
+    compare.set_defaults(handler=_cmd_compare)
+
+    ev = commands.add_parser(
+        "eval",
+        help="score an existing trajectory against relations or a true trajectory",
+        description="Scores TRAJECTORY (a TUM file or a CARMEN log, e.g. corrected.clf or a "
+        "raw log's own odometry) with --relations and/or against a ground-truth TUM file "
+        "(--truth, e.g. the truth.tum of a sim: run), and prints the metric table.",
+    )
+    ev.add_argument("trajectory", metavar="TRAJECTORY", help="TUM trajectory or CARMEN log")
+    ev.add_argument(
+        "--truth", metavar="FILE", help="ground-truth TUM trajectory (paired by stamp, 10 ms)"
+    )
+    ev.add_argument(
+        "--odometry",
+        metavar="LOG",
+        help="CARMEN log whose odometry moves a pose to a relation's time when no pose is "
+        "within 0.1 s (default: the trajectory's own log, or the trajectory itself for TUM)",
+    )
+    ev.add_argument("--json", metavar="FILE", help="also write the metrics as JSON")
+    _add_truth_options(ev)
+    ev.set_defaults(handler=_cmd_eval)
+    return parser
+
+
+# -- helpers ---------------------------------------------------------------------------------
+
+
+class _Notes:
+    """Notes on stderr, silent with --quiet."""
+
+    def __init__(self, quiet: bool, stream: TextIO | None = None) -> None:
+        self.quiet = quiet
+        self.stream = stream
+
+    def __call__(self, message: str) -> None:
+        if not self.quiet:
+            print(message, file=self.stream or sys.stderr, flush=True)
+
+
+def _progress_wanted(args: argparse.Namespace) -> bool:
+    if getattr(args, "quiet", False):
+        return False
+    if getattr(args, "progress", None):
+        return True
+    return sys.stdout.isatty() and sys.stderr.isatty()
+
+
+def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    return {
+        "particles": args.particles,
+        "config_file": getattr(args, "config", None),
+        "seed": args.seed,
+        "threads": args.threads,
+        "overrides": dict(args.set) or None,
+        "align": getattr(args, "align", False),
+        "duration": args.duration,
+        "route": args.route,
+        "sim_seed": args.sim_seed,
+        "progress": _progress_wanted(args),
+    }
+
+
+def _fmt(value: float | None, digits: int = 4, unit: str = "") -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{value:.{digits}f}{unit}"
+
+
+def _timing_rows(result: PipelineResult) -> list[tuple[str, str]]:
+    per_scan = _fmt(result.ms_per_processed_scan, 1, " ms")
+    return [
+        ("input", f"{result.source.name} ({result.source.description})"),
+        (
+            "method",
+            f"{result.method}, {result.config.particles} particles, seed {result.config.seed}",
+        ),
+        ("scans", f"{result.scans} ({result.processed_scans} processed)"),
+        ("wall time", f"{result.wall_time_s:.2f} s ({per_scan} per processed scan)"),
+        ("peak RSS", f"{result.peak_rss_mb:.0f} MB (maps {result.map_memory_mb:.1f} MB)"),
+    ]
+
+
+def _result_table(result: PipelineResult) -> str:
+    estimate = dict(metric_rows(result.metrics))
+    odometry = dict(metric_rows(result.odometry_metrics))
+    rows = [(name, value, odometry.get(name, "-")) for name, value in estimate.items()]
+    accuracy = result.map_accuracy
+    if accuracy is not None:
+        rows += [
+            (
+                f"map F1 within {accuracy.tolerance:g} m (precision / recall)",
+                f"{_fmt(accuracy.f1, 3)} ({_fmt(accuracy.precision, 3)} / "
+                f"{_fmt(accuracy.recall, 3)})",
+                "-",
+            ),
+            (
+                "map: mean distance to true surface [m]",
+                _fmt(accuracy.distance.mean if accuracy.distance else None),
+                "-",
+            ),
+        ]
+    if not rows:
+        return "no ground truth: give --relations FILE, or use a sim:WORLD input"
+    return format_table(("metric", result.method, "raw odometry"), rows)
+
+
+def _print_run(result: PipelineResult, out: Path) -> None:
+    print(format_table(("run", ""), _timing_rows(result)))
+    print()
+    print(_result_table(result))
+    print()
+    print(f"outputs in {out}")
+
+
+def _write(
+    result: PipelineResult, out: Path, *, figure: bool, files: Sequence[str] | None = None
+) -> dict[str, Path]:
+    from fusion_slam.io.outputs import write_outputs
+
+    try:
+        return write_outputs(result, out, figure=figure, files=files)
+    except OSError as exc:
+        raise InputError(f"cannot write the outputs into {out}: {exc.strerror or exc}") from None
+
+
+# -- commands --------------------------------------------------------------------------------
+
+
+def _cmd_demo(args: argparse.Namespace) -> int:
+    note = _Notes(args.quiet)
+    note(f"simulating {DEMO_WORLD} ...")
+    start = time.perf_counter()
+    source = open_source(
+        f"sim:{DEMO_WORLD}",
+        sim_seed=args.seed if args.sim_seed is None else args.sim_seed,
+        duration=args.duration,
+        route=args.route,
+    )
+    simulated = time.perf_counter() - start
+    note(f"{source.description} (simulated in {simulated:.1f} s); mapping ...")
+    kwargs = _pipeline_kwargs(args)
+    result = run_pipeline(source, method="fusion", **kwargs)
+    out = Path(args.out)
+    files = _write(result, out, figure=not args.no_figure, files=DEMO_FILES)
+    ate, odo = result.metrics.ate, result.odometry_metrics.ate
+    print(
+        f"{DEMO_WORLD}: fusion filter, {result.config.particles} particles, "
+        f"{result.scans} scans over {source.scans[-1].stamp - source.scans[0].stamp:.0f} s "
+        "of simulated driving"
+    )
+    if ate is not None and odo is not None:
+        print(
+            f"trajectory error (ATE RMSE) against ground truth: {ate.rmse:.3f} m  "
+            f"(raw odometry: {odo.rmse:.3f} m)"
+        )
+    accuracy = result.map_accuracy
+    if accuracy is not None:
+        print(
+            f"map accuracy within {accuracy.tolerance:g} m: F1 {_fmt(accuracy.f1, 3)} "
+            f"(precision {_fmt(accuracy.precision, 3)}, recall {_fmt(accuracy.recall, 3)}), "
+            "mean distance to the true walls "
+            f"{_fmt(accuracy.distance.mean if accuracy.distance else None, 3)} m"
+        )
+    print(
+        f"compute time: {result.wall_time_s:.1f} s for {result.processed_scans} processed scans "
+        f"({_fmt(result.ms_per_processed_scan, 1)} ms each); simulation {simulated:.1f} s"
+    )
+    names = ", ".join(sorted(p.name for p in files.values()))
+    print(f"wrote {names} in {out.resolve()}")
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    note = _Notes(args.quiet)
+    note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
+    result = run_pipeline(
+        args.input, method=args.method, relations=args.relations, **_pipeline_kwargs(args)
+    )
+    out = Path(args.out)
+    _write(result, out, figure=not args.no_figure)
+    _print_run(result, out)
+    return 0
+
+
+def _compare_rows(results: list[PipelineResult]) -> tuple[list[str], list[list[str]]]:
+    headers = ["method", "particles", "processed", "wall [s]", "ms/scan", "peak RSS [MB]"]
+    first = results[0]
+    has_rel = first.metrics.relations is not None
+    has_ate = first.metrics.ate is not None
+    has_map = first.map_accuracy is not None
+    if has_rel:
+        headers += ["rel. trans [m]", "rel. rot [deg]"]
+    if has_ate:
+        headers += ["ATE RMSE [m]", f"RPE trans [m per {RPE_DELTA_M:g} m]"]
+    if has_map:
+        headers += ["map F1", "map dist [m]"]
+
+    def metric_cells(metrics: Any, accuracy: Any) -> list[str]:
+        cells: list[str] = []
+        if has_rel:
+            r = metrics.relations
+            cells += [mean_std(r.translational), mean_std(r.rotational_deg, 3)]
+        if has_ate:
+            cells += [
+                _fmt(metrics.ate.rmse),
+                mean_std(metrics.rpe.translational) if metrics.rpe else "-",
+            ]
+        if has_map:
+            if accuracy is None:
+                cells += ["-", "-"]
+            else:
+                dist = accuracy.distance.mean if accuracy.distance else None
+                cells += [_fmt(accuracy.f1, 3), _fmt(dist)]
+        return cells
+
+    rows = []
+    for r in results:
+        rows.append(
+            [
+                r.method,
+                str(r.config.particles),
+                str(r.processed_scans),
+                f"{r.wall_time_s:.2f}",
+                _fmt(r.ms_per_processed_scan, 1),
+                f"{r.peak_rss_mb:.0f}",
+            ]
+            + metric_cells(r.metrics, r.map_accuracy)
+        )
+    if has_rel or has_ate:
+        rows.append(
+            ["raw odometry", "-", "-", "-", "-", "-"] + metric_cells(first.odometry_metrics, None)
+        )
+    return headers, rows
+
+
+def _cmd_compare(args: argparse.Namespace) -> int:
+    import json
+
+    from fusion_slam.io.outputs import summary_dict
+    from fusion_slam.pipeline import load_relations
+    from fusion_slam.pipeline.report import jsonable
+
+    note = _Notes(args.quiet)
+    kwargs = _pipeline_kwargs(args)
+    # Fail on a bad method/config/relations file before the (possibly long) input read.
+    from fusion_slam.pipeline import build_config
+
+    for method in args.methods:
+        build_config(
+            config_file=args.config,
+            method=method,
+            particles=args.particles,
+            overrides=kwargs["overrides"],
+        )
+    relations = load_relations(args.relations) if args.relations else None
+    note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
+    source = open_source(
+        args.input,
+        sim_seed=args.seed if args.sim_seed is None else args.sim_seed,
+        duration=args.duration,
+        route=args.route,
+    )
+    note(source.description)
+    out = Path(args.out)
+    results = []
+    for method in args.methods:
+        result = run_pipeline(source, method=method, relations=relations, **kwargs)
+        _write(result, out / method, figure=not args.no_figure)
+        note(f"{method}: {result.wall_time_s:.2f} s, {result.processed_scans} processed scans")
+        results.append(result)
+    headers, rows = _compare_rows(results)
+    table = format_table(headers, rows)
+    markdown = format_table(headers, rows, markdown=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "compare.md").write_text(
+            f"# {source.name}\n\n{source.description}\n\n{markdown}\n\n"
+            "Peak RSS is the process's peak so far (the methods run one after the other in one "
+            "process).\n",
+            encoding="utf-8",
+        )
+        summaries = [summary_dict(r) for r in results]
+        (out / "compare.json").write_text(
+            json.dumps(
+                jsonable({"input": source.name, "runs": summaries}), indent=2, allow_nan=False
+            )
+            + "\n",
+            encoding="utf-8",
+        )
+        if not args.no_figure:
+            _compare_figure(out / "compare.png", results)
+    except OSError as exc:
+        raise InputError(f"cannot write the comparison into {out}: {exc.strerror or exc}") from None
+    print(table)
+    print()
+    print(
+        f"outputs in {out} (compare.md, compare.json"
+        + ("" if args.no_figure else ", compare.png")
+        + ", one directory per method)"
+    )
+    return 0
+
+
+def _compare_figure(path: Path, results: list[PipelineResult]) -> None:
+    from fusion_slam.plotting import MapPanel, save_comparison_figure
+
+    panels = []
+    first = results[0]
+    if first.true_grid is not None:
+        tracks = {"true": first.source.truth} if first.source.truth is not None else {}
+        panels.append(MapPanel("true map", first.true_grid, tracks))
+    for r in results:
+        tracks = {} if r.source.truth is None else {"true": r.source.truth}
+        tracks[f"{r.method} estimate"] = r.poses
+        title = f"{r.method} ({r.config.particles} particles, {r.wall_time_s:.1f} s)"
+        if r.metrics.ate is not None:
+            title += f", ATE {r.metrics.ate.rmse:.3f} m"
+        elif r.metrics.relations is not None:
+            title += f", rel. {r.metrics.relations.translational.mean:.3f} m"
+        panels.append(MapPanel(title, r.grid, tracks))
+    save_comparison_figure(path, panels)
+
+
+def _read_trajectory(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(stamps, poses, odometry table or None) of a TUM file or a CARMEN log."""
+    from fusion_slam.io._compressed import open_text
+
+    file = Path(path)
+    if not file.is_file():
+        raise InputError(f"trajectory file not found: {path}")
+    try:
+        with open_text(file) as stream:
+            first = next(
+                (ln.split()[0] for ln in stream if ln.strip() and not ln.lstrip().startswith("#")),
+                "",
+            )
+    except (OSError, EOFError) as exc:
+        raise InputError(f"cannot read {path}: {exc}") from None
+    if first[:1].isalpha():
+        source = open_source(str(file))
+        return source.stamps, source.scan_odometry, source.odometry
+    from fusion_slam.io.tum import read_tum
+
+    try:
+        stamps, poses = read_tum(file)
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise InputError(f"{path}: not a TUM trajectory or CARMEN log: {exc}") from None
+    if stamps.size == 0:
+        raise InputError(f"{path}: the trajectory is empty")
+    return stamps, poses, None
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    import json
+
+    from fusion_slam.io.tum import read_tum
+    from fusion_slam.pipeline import evaluate_trajectory, load_relations
+    from fusion_slam.pipeline.report import jsonable, metrics_dict
+
+    if not args.relations and not args.truth:
+        raise InputError("eval needs --relations FILE and/or --truth FILE.tum")
+    relations = load_relations(args.relations) if args.relations else None
+    stamps, poses, odometry = _read_trajectory(args.trajectory)
+    if args.odometry:
+        odometry = open_source(args.odometry).odometry
+    elif odometry is None:
+        odometry = np.column_stack([stamps, poses])
+    truth = truth_stamps = None
+    if args.truth:
+        if not Path(args.truth).is_file():
+            raise InputError(f"truth file not found: {args.truth}")
+        try:
+            truth_stamps, truth = read_tum(args.truth)
+        except (OSError, UnicodeDecodeError, ValueError) as exc:
+            raise InputError(f"{args.truth}: not a TUM trajectory: {exc}") from None
+        if truth_stamps.size == 0:
+            raise InputError(f"{args.truth}: the trajectory is empty")
+    metrics = evaluate_trajectory(
+        stamps,
+        poses,
+        relations=relations,
+        odometry=odometry,
+        truth=truth,
+        truth_stamps=truth_stamps,
+        align=args.align,
+    )
+    print(f"{args.trajectory}: {stamps.size} poses")
+    print(format_table(("metric", "value"), metric_rows(metrics)))
+    if args.json:
+        data = {"trajectory": args.trajectory, "poses": int(stamps.size), **metrics_dict(metrics)}
+        try:
+            Path(args.json).write_text(
+                json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n", encoding="utf-8"
+            )
+        except OSError as exc:
+            raise InputError(f"cannot write {args.json}: {exc.strerror or exc}") from None
+    return 0
+
+
+# -- entry point -----------------------------------------------------------------------------
+
+
+def _one_line(message: object) -> str:
+    text = " ".join(str(message).split())
+    return text or "unknown error"
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Runs ``fusion-slam`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+        return 2
+    except SystemExit as exc:  # --help, --version
+        return exc.code if isinstance(exc.code, int) else 0
+
+    quiet = getattr(args, "quiet", False)
+
+    def show_warning(message: Warning | str, category: type[Warning], *_: object) -> None:
+        if not quiet:
+            print(f"{PROG}: warning: {_one_line(message)}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show_warning  # type: ignore[assignment]
+        try:
+            return int(args.handler(args))
+        except InputError as exc:
+            print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
+            return 1
+        except KeyboardInterrupt:
+            print(f"{PROG}: interrupted", file=sys.stderr)
+            return 130
