@@ -50,11 +50,36 @@ pub struct Tile {
 }
 
 impl Tile {
+    /// The cell with global indices `(ix, iy)`, which must lie in this tile.
+    #[inline]
+    pub fn cell(&self, ix: i32, iy: i32) -> &Cell {
+        &self.cells[local_index(ix, iy)]
+    }
+
     fn empty() -> Arc<Tile> {
         Arc::new(Tile {
             cells: [Cell::default(); TILE_CELLS],
         })
     }
+}
+
+/// `floor` for values well inside the i32 range, without a libm call.
+#[inline]
+fn floor_to_i32(v: f64) -> i32 {
+    let i = v as i32;
+    if (i as f64) > v {
+        i - 1
+    } else {
+        i
+    }
+}
+
+/// Whether cell `(ix, iy)` and its neighbours up to `margin` cells away lie in one tile.
+#[inline]
+pub fn window_in_one_tile(ix: i32, iy: i32, margin: i32) -> bool {
+    let lx = ix & TILE_MASK;
+    let ly = iy & TILE_MASK;
+    lx >= margin && lx < TILE_SIDE - margin && ly >= margin && ly < TILE_SIDE - margin
 }
 
 #[inline]
@@ -117,8 +142,8 @@ impl OccupancyGrid {
     #[inline]
     pub fn cell_index(&self, x: f64, y: f64) -> (i32, i32) {
         (
-            (x * self.inv_resolution).floor() as i32,
-            (y * self.inv_resolution).floor() as i32,
+            floor_to_i32(x * self.inv_resolution),
+            floor_to_i32(y * self.inv_resolution),
         )
     }
 
@@ -149,6 +174,13 @@ impl OccupancyGrid {
         self.tiles[slot]
             .as_deref()
             .map(|t| &t.cells[local_index(ix, iy)])
+    }
+
+    /// The tile holding cell `(ix, iy)`, `None` when never written.
+    #[inline]
+    pub fn tile(&self, ix: i32, iy: i32) -> Option<&Tile> {
+        let slot = self.tile_slot(ix, iy)?;
+        self.tiles[slot].as_deref()
     }
 
     /// Grows the tile rectangle (pointers only) so that it covers the cell rectangle.
@@ -244,7 +276,8 @@ impl OccupancyGrid {
         }
     }
 
-    /// Bresenham from (x0,y0) to (x1,y1), visits on all cells but the last.
+    /// Bresenham from (x0,y0) to (x1,y1), visits on all cells but the last. The tile is
+    /// looked up (and copied if shared) once per run of cells inside it, not once per cell.
     fn trace_covered(&mut self, x0: i32, y0: i32, x1: i32, y1: i32) {
         let dx = (x1 - x0).abs();
         let dy = -(y1 - y0).abs();
@@ -253,15 +286,22 @@ impl OccupancyGrid {
         let mut err = dx + dy;
         let (mut x, mut y) = (x0, y0);
         while x != x1 || y != y1 {
-            self.cell_mut(x, y).visits += 1;
-            let e2 = 2 * err;
-            if e2 >= dy {
-                err += dy;
-                x += sx;
-            }
-            if e2 <= dx {
-                err += dx;
-                y += sy;
+            let (tx, ty) = (x >> TILE_BITS, y >> TILE_BITS);
+            let slot = self
+                .tile_slot(x, y)
+                .expect("trace outside the covered rectangle");
+            let tile = Arc::make_mut(self.tiles[slot].get_or_insert_with(Tile::empty));
+            while (x != x1 || y != y1) && x >> TILE_BITS == tx && y >> TILE_BITS == ty {
+                tile.cells[local_index(x, y)].visits += 1;
+                let e2 = 2 * err;
+                if e2 >= dy {
+                    err += dy;
+                    x += sx;
+                }
+                if e2 <= dx {
+                    err += dx;
+                    y += sy;
+                }
             }
         }
     }

@@ -11,7 +11,7 @@
 //! The inner loop has no transcendental function: `exp` comes from a table over `d²`, and the
 //! pose's `sin`/`cos` is computed once per evaluated pose.
 
-use crate::grid::OccupancyGrid;
+use crate::grid::{window_in_one_tile, Cell, OccupancyGrid};
 use crate::laser::PreparedScan;
 use crate::pose::Pose2;
 
@@ -94,21 +94,50 @@ impl BeamModel {
         let (hx, hy) = grid.cell_index(e.0, e.1);
         let (fx, fy) = grid.cell_index(free.0, free.1);
         let k = self.params.kernel;
+        if window_in_one_tile(hx, hy, k) && window_in_one_tile(fx, fy, k) {
+            // Fast path: two tile look-ups for the whole window.
+            let hit_tile = grid.tile(hx, hy)?;
+            let free_tile = grid.tile(fx, fy);
+            self.search_window(
+                e,
+                (hx, hy),
+                (fx, fy),
+                |x, y| Some(hit_tile.cell(x, y)),
+                |x, y| free_tile.map(|t| t.cell(x, y)),
+            )
+        } else {
+            self.search_window(
+                e,
+                (hx, hy),
+                (fx, fy),
+                |x, y| grid.cell(x, y),
+                |x, y| grid.cell(x, y),
+            )
+        }
+    }
+
+    #[inline(always)]
+    fn search_window<'a>(
+        &self,
+        e: (f64, f64),
+        (hx, hy): (i32, i32),
+        (fx, fy): (i32, i32),
+        hit_cell: impl Fn(i32, i32) -> Option<&'a Cell>,
+        free_cell: impl Fn(i32, i32) -> Option<&'a Cell>,
+    ) -> Option<f64> {
+        let k = self.params.kernel;
         let thr = self.params.occ_threshold;
         let res = self.resolution;
         let mut best = f64::INFINITY;
         for dy in -k..=k {
             for dx in -k..=k {
-                let Some(cell) = grid.cell(hx + dx, hy + dy) else {
+                let Some(cell) = hit_cell(hx + dx, hy + dy) else {
                     continue;
                 };
                 if !cell.is_occupied(thr) {
                     continue;
                 }
-                if grid
-                    .cell(fx + dx, fy + dy)
-                    .is_some_and(|c| c.is_occupied(thr))
-                {
+                if free_cell(fx + dx, fy + dy).is_some_and(|c| c.is_occupied(thr)) {
                     continue;
                 }
                 let inv_hits = 1.0 / cell.hits as f64;
