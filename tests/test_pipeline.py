@@ -1,0 +1,307 @@
+"""The pipeline: config files, sources, one run with metrics, output files."""
+
+from __future__ import annotations
+
+import bz2
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from fusion_slam import SlamConfig
+from fusion_slam.eval import evaluate_relations, read_relations
+from fusion_slam.io import read_carmen, read_tum
+from fusion_slam.io.outputs import write_outputs
+from fusion_slam.pipeline import (
+    InputError,
+    build_config,
+    load_config_file,
+    open_source,
+    run_pipeline,
+)
+from fusion_slam.pipeline.metrics import relations_within
+
+DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "radish"
+INTEL = DATA / "intel.clf.bz2"
+INTEL_RELATIONS = DATA / "intel.relations"
+EXCERPT_SCANS = 500
+
+needs_data = pytest.mark.skipif(not INTEL.exists(), reason="shared radish data not present")
+
+
+def cut_carmen_log(source: Path, target: Path, scans: int) -> Path:
+    """Copies the lines of a (bzip2) CARMEN log up to its ``scans``-th FLASER line."""
+    seen = 0
+    with bz2.open(source, "rt") as log, open(target, "w") as out:
+        for line in log:
+            if line.startswith("FLASER"):
+                if seen == scans:
+                    break
+                seen += 1
+            out.write(line)
+    return target
+
+
+def relations_inside(relations: Path, log: Path, target: Path) -> Path:
+    """Writes the relations whose two times lie within the log's scan stamps."""
+    stamps = read_carmen(log).scan_stamps()
+    lo, hi = stamps.min(), stamps.max()
+    kept = []
+    for line in relations.read_text().splitlines():
+        fields = line.split()
+        if fields and not line.startswith("#"):
+            t1, t2 = float(fields[0]), float(fields[1])
+            if lo <= t1 <= hi and lo <= t2 <= hi:
+                kept.append(line)
+    target.write_text("\n".join(kept) + "\n")
+    return target
+
+
+@pytest.fixture(scope="session")
+def intel_excerpt(tmp_path_factory) -> tuple[Path, Path]:
+    """The first 500 scans of intel and the relations among them."""
+    if not INTEL.exists():
+        pytest.skip("shared radish data not present")
+    root = tmp_path_factory.mktemp("intel")
+    log = cut_carmen_log(INTEL, root / "intel_head.clf", EXCERPT_SCANS)
+    return log, relations_inside(INTEL_RELATIONS, log, root / "intel_head.relations")
+
+
+# -- configuration files ---------------------------------------------------------------------
+
+
+def test_config_file_styles(tmp_path):
+    slam = tmp_path / "slam.yaml"
+    slam.write_text("particles: 12\nlinear_update: 0.4\nmethod: gmapping\n")
+    assert load_config_file(slam) == (
+        "slam",
+        {"particles": 12, "linear_update": 0.4, "method": "gmapping"},
+    )
+    gm = tmp_path / "gm.yaml"
+    gm.write_text("particles: 12\nlinearUpdate: 0.4\nsrr: 0.2\n")
+    assert load_config_file(gm)[0] == "gmapping"
+    ros2 = tmp_path / "ros2.yaml"
+    ros2.write_text("slam_gmapping:\n  ros__parameters:\n    delta: 0.1\n    particles: 8\n")
+    assert load_config_file(ros2) == ("gmapping", {"delta": 0.1, "particles": 8})
+    keyed = tmp_path / "keyed.yaml"
+    keyed.write_text("fusion_slam:\n  resolution: 0.1\n")
+    assert load_config_file(keyed) == ("slam", {"resolution": 0.1})
+
+
+def test_build_config_precedence(tmp_path):
+    gm = tmp_path / "gm.yaml"
+    gm.write_text("particles: 12\nlinearUpdate: 0.4\nsrr: 0.2\n")
+    config = build_config(config_file=gm)
+    # slam_gmapping names set parameters, not the method: fusion unless asked otherwise.
+    assert config == SlamConfig(method="fusion", particles=12, linear_update=0.4, alpha3=0.2**2)
+    config = build_config(config_file=gm, method="rbpf", particles=3, seed=5)
+    assert (config.method, config.particles, config.seed, config.linear_update) == (
+        "rbpf",
+        3,
+        5,
+        0.4,
+    )
+    slam = tmp_path / "slam.yaml"
+    slam.write_text("method: gmapping\nparticles: 7\n")
+    assert build_config(config_file=slam).method == "gmapping"
+    assert build_config(config_file=slam, method="fusion").method == "fusion"
+    improved = build_config(method="improved")
+    assert improved.method == "fusion"
+    assert not improved.fused_weight and not improved.fused_resampling
+    assert build_config(overrides={"resolution": 0.1}).resolution == 0.1
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("particles: 5\nlinearUpdate: 0.4\nlinear_update: 0.3\n", "mixes"),
+        ("bogus: 1\n", "unknown"),
+        ("fusion_slam:\n  linearUpdate: 1\n", "not SlamConfig fields"),
+        ("slam_gmapping:\n  linear_update: 1\n", "not slam_gmapping parameters"),
+        ("fusion_slam: {}\nother: 1\n", "no other top-level key"),
+        ("- 1\n- 2\n", "mapping"),
+        ("particles: [1\n", "not valid YAML"),
+        ("particles: -3\n", "particles"),
+        ("resampler: sideways\n", "resampler"),
+    ],
+)
+def test_bad_config_files(tmp_path, text, message):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(InputError, match=message) as info:
+        build_config(config_file=path)
+    assert "\n" not in str(info.value)
+
+
+def test_bad_parameters():
+    with pytest.raises(InputError, match="unknown method"):
+        build_config(method="kalman")
+    with pytest.raises(InputError, match="unknown SlamConfig parameter"):
+        build_config(overrides={"nonsense": 1})
+    with pytest.raises(InputError, match="config file not found"):
+        build_config(config_file="/nonexistent/config.yaml")
+
+
+# -- sources ---------------------------------------------------------------------------------
+
+
+def test_source_errors(tmp_path):
+    with pytest.raises(InputError, match="input not found"):
+        open_source(str(tmp_path / "missing.clf"))
+    junk = tmp_path / "junk.clf"
+    junk.write_bytes(bytes(range(256)) * 8)
+    with pytest.raises(InputError, match="no laser scans"):
+        open_source(str(junk))
+    bad = tmp_path / "bad.clf"
+    bad.write_text("FLASER 3 1.0 2.0\n")
+    with pytest.raises(InputError, match="malformed FLASER"):
+        open_source(str(bad))
+
+
+@needs_data
+def test_carmen_source_keeps_recorded_stamps(intel_excerpt):
+    log, _ = intel_excerpt
+    source = open_source(str(log))
+    assert source.kind == "carmen" and len(source.scans) == EXCERPT_SCANS
+    assert source.truth is None and source.true_grid_at is None
+    assert np.any(np.diff(source.stamps) < 0)  # intel's jitter is kept for the outputs
+    assert source.odometry.shape == (EXCERPT_SCANS, 4)
+
+
+def test_relations_within():
+    relations = read_relations(INTEL_RELATIONS) if INTEL_RELATIONS.exists() else None
+    if relations is None:
+        pytest.skip("shared radish data not present")
+    lo, hi = relations.t1.min() + 100.0, relations.t1.min() + 400.0
+    inside = relations_within(relations, np.array([lo, hi]))
+    assert 0 < len(inside) < len(relations)
+    assert np.all((inside.t1 >= lo - 0.1) & (inside.t2 <= hi + 0.1))
+
+
+# -- a run and its outputs -------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def excerpt_run(intel_excerpt):
+    log, relations = intel_excerpt
+    return run_pipeline(str(log), method="gmapping", particles=8, relations=relations)
+
+
+@needs_data
+def test_run_on_log_excerpt(excerpt_run, intel_excerpt):
+    log, relations_file = intel_excerpt
+    r = excerpt_run
+    assert r.scans == EXCERPT_SCANS and r.poses.shape == (EXCERPT_SCANS, 3)
+    assert 0 < r.processed_scans < r.scans
+    assert r.ms_per_processed_scan == pytest.approx(1e3 * r.wall_time_s / r.processed_scans)
+    assert r.peak_rss_mb > 10
+    assert r.map_accuracy is None and r.metrics.ate is None
+    # The relations metric is the library's, on the recorded stamps.
+    relations = read_relations(relations_file)
+    expected = evaluate_relations(relations, r.stamps, r.poses, odometry=r.source.odometry)
+    assert r.metrics.relations_used == len(relations) == r.metrics.relations_total
+    assert r.metrics.relations.translational == expected.translational
+    # The raw odometry baseline is the log's own odometry.
+    raw = evaluate_relations(relations, r.stamps, r.source.scan_odometry)
+    assert r.odometry_metrics.relations.translational.mean == pytest.approx(
+        raw.translational.mean, abs=1e-9
+    )
+    summary = r.diagnostics.summary()
+    assert summary["steps"] == r.scans and summary["processed"] == r.processed_scans
+
+
+@needs_data
+def test_outputs_parse(excerpt_run, tmp_path):
+    files = write_outputs(excerpt_run, tmp_path)
+    names = {p.name for p in files.values()}
+    assert names == {
+        "trajectory.tum",
+        "odometry.tum",
+        "corrected.clf",
+        "map.pgm",
+        "map.yaml",
+        "map.png",
+        "diagnostics.csv",
+        "summary.json",
+    }
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    for key in (
+        "input",
+        "method",
+        "particles",
+        "scans",
+        "processed_scans",
+        "wall_time_s",
+        "ms_per_processed_scan",
+        "peak_rss_mb",
+        "relations",
+        "odometry_relations",
+        "diagnostics",
+        "config",
+    ):
+        assert key in summary, key
+    assert summary["method"] == "gmapping" and summary["particles"] == 8
+    assert summary["scans"] == EXCERPT_SCANS
+    assert summary["relations"]["translational_m"]["mean"] == pytest.approx(
+        excerpt_run.metrics.relations.translational.mean
+    )
+    stamps, poses = read_tum(tmp_path / "trajectory.tum")
+    np.testing.assert_array_equal(stamps, excerpt_run.stamps)  # recorded, not monotone
+    np.testing.assert_allclose(poses[:, :2], excerpt_run.poses[:, :2], atol=1e-8)
+    corrected = read_carmen(tmp_path / "corrected.clf")
+    np.testing.assert_allclose(
+        corrected.scan_odometry()[:, :2], excerpt_run.poses[:, :2], atol=2e-6
+    )
+    meta = yaml.safe_load((tmp_path / "map.yaml").read_text())
+    assert meta["image"] == "map.pgm" and meta["resolution"] == pytest.approx(0.05)
+    header = (tmp_path / "map.pgm").read_bytes()[:2]
+    assert header == b"P5"
+    assert (tmp_path / "map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    diag = np.loadtxt(tmp_path / "diagnostics.csv", delimiter=",", skiprows=1)
+    assert diag.shape[0] == EXCERPT_SCANS
+    assert int(diag[:, 1].sum()) == excerpt_run.processed_scans
+
+
+# -- the simulator ---------------------------------------------------------------------------
+
+SIM_SECONDS = 20.0
+
+
+@pytest.fixture(scope="module")
+def sim_run():
+    pytest.importorskip("fusion_slam.sim")
+    return run_pipeline(
+        "sim:turtlebot3_house", method="fusion", particles=5, duration=SIM_SECONDS, seed=1
+    )
+
+
+def test_sim_run_has_ground_truth_metrics(sim_run, tmp_path):
+    r = sim_run
+    assert r.source.kind == "sim" and r.source.truth is not None
+    assert r.source.truth.shape == r.poses.shape
+    assert r.source.stamps[-1] <= SIM_SECONDS + 1.0
+    # The filter and the odometry start at the true pose.
+    np.testing.assert_allclose(r.poses[0], r.source.truth[0], atol=1e-9)
+    np.testing.assert_allclose(r.odometry[0], r.source.truth[0], atol=1e-9)
+    assert r.metrics.ate is not None and r.odometry_metrics.ate is not None
+    assert math.isfinite(r.metrics.ate.rmse) and r.metrics.ate.rmse < 0.5
+    acc = r.map_accuracy
+    assert acc is not None and acc.recall is not None
+    assert 0.0 <= acc.precision <= 1.0 and acc.distance is not None
+    assert r.true_grid is not None and r.true_grid.resolution == pytest.approx(0.05)
+    files = write_outputs(r, tmp_path, figure=False)
+    assert "truth" in files
+    summary = json.loads(files["summary"].read_text())
+    for key in ("ate", "odometry_ate", "map_accuracy"):
+        assert key in summary, key
+    for key in ("precision", "recall", "f1", "mean_distance_m"):
+        assert key in summary["map_accuracy"]
+
+
+def test_unknown_world():
+    pytest.importorskip("fusion_slam.sim")
+    with pytest.raises(InputError, match="unknown simulator world 'atlantis'.*turtlebot3_house"):
+        open_source("sim:atlantis")
