@@ -133,6 +133,13 @@ def _add_filter_options(p: argparse.ArgumentParser, *, particles_default: int | 
         help=f"number of particles (default: {default})",
     )
     p.add_argument(
+        "--config",
+        metavar="FILE",
+        help="YAML file of SlamConfig field names or of slam_gmapping parameter names (one "
+        "kind only, or under a top-level 'fusion_slam:' / 'slam_gmapping:' key); the options "
+        "given here override it",
+    )
+    p.add_argument(
         "--seed", metavar="N", type=_non_negative_int, default=0, help="random seed (default 0)"
     )
     p.add_argument(
@@ -159,16 +166,8 @@ def _add_truth_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_advanced_options(p: argparse.ArgumentParser, *, what: str) -> None:
+def _add_advanced_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("advanced")
-    if what != "demo":
-        g.add_argument(
-            "--config",
-            metavar="FILE",
-            help="YAML file of SlamConfig field names or slam_gmapping parameter names (put "
-            "them under a top-level 'fusion_slam:' or 'slam_gmapping:' key, or use one kind "
-            "only); command-line options override it",
-        )
     g.add_argument(
         "--set",
         metavar="NAME=VALUE",
@@ -207,7 +206,14 @@ def build_parser() -> argparse.ArgumentParser:
         prog=PROG,
         description="Particle-filter 2D laser SLAM (rbpf, gmapping, fusion) on logs, bags and "
         "a TurtleBot simulator, with accuracy metrics.",
-        epilog="Run 'fusion-slam COMMAND --help' for a command's options.",
+        epilog="examples:\n"
+        "  fusion-slam demo\n"
+        "  fusion-slam run intel.clf.bz2 --relations intel.relations --out out/intel\n"
+        "  fusion-slam run sim:turtlebot3_house --method gmapping --particles 30\n"
+        "  fusion-slam compare sim:turtlebot3_house --methods rbpf,gmapping,fusion --out cmp\n"
+        "  fusion-slam eval out/intel/trajectory.tum --relations intel.relations\n\n"
+        "Run 'fusion-slam COMMAND --help' for a command's options.",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     from fusion_slam import __version__
 
@@ -225,7 +231,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_filter_options(demo, particles_default=DEMO_PARTICLES)
     _add_output_options(demo, ".")
-    _add_advanced_options(demo, what="demo")
+    _add_advanced_options(demo)
     demo.set_defaults(handler=_cmd_demo)
 
     run = commands.add_parser(
@@ -248,7 +254,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_filter_options(run, particles_default=None)
     _add_truth_options(run)
     _add_output_options(run, ".")
-    _add_advanced_options(run, what="run")
+    _add_advanced_options(run)
     run.set_defaults(handler=_cmd_run)
 
     compare = commands.add_parser(
@@ -269,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_filter_options(compare, particles_default=None)
     _add_truth_options(compare)
     _add_output_options(compare, ".")
-    _add_advanced_options(compare, what="compare")
+    _add_advanced_options(compare)
     compare.set_defaults(handler=_cmd_compare)
 
     ev = commands.add_parser(
@@ -299,7 +305,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 class _Notes:
-    """Notes on stderr, silent with --quiet."""
+    """Notes on stderr, only next to a progress bar (so errors stay alone on stderr)."""
 
     def __init__(self, quiet: bool, stream: TextIO | None = None) -> None:
         self.quiet = quiet
@@ -400,7 +406,7 @@ def _write(
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
-    note = _Notes(args.quiet)
+    note = _Notes(not _progress_wanted(args))
     note(f"simulating {DEMO_WORLD} ...")
     start = time.perf_counter()
     source = open_source(
@@ -444,7 +450,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
-    note = _Notes(args.quiet)
+    note = _Notes(not _progress_wanted(args))
     note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
     result = run_pipeline(
         args.input, method=args.method, relations=args.relations, **_pipeline_kwargs(args)
@@ -513,7 +519,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     from fusion_slam.pipeline import load_relations
     from fusion_slam.pipeline.report import jsonable
 
-    note = _Notes(args.quiet)
+    note = _Notes(not _progress_wanted(args))
     kwargs = _pipeline_kwargs(args)
     # Fail on a bad method/config/relations file before the (possibly long) input read.
     from fusion_slam.pipeline import build_config

@@ -1,0 +1,310 @@
+"""The ``fusion-slam`` command line end to end, and every user-mistake path."""
+
+from __future__ import annotations
+
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from fusion_slam.cli import main
+from fusion_slam.eval import evaluate_relations, read_relations
+from fusion_slam.io import read_carmen, read_tum
+from test_pipeline import intel_excerpt  # noqa: F401 (fixture)
+
+SUMMARY_KEYS = (
+    "input",
+    "method",
+    "particles",
+    "scans",
+    "processed_scans",
+    "wall_time_s",
+    "ms_per_processed_scan",
+    "peak_rss_mb",
+)
+
+
+def _run(capsys, *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    captured = capsys.readouterr()
+    return code, captured.out, captured.err
+
+
+def _assert_one_line_error(code: int, err: str) -> None:
+    assert code != 0
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith("fusion-slam: error: "), err
+
+
+def _tum_lines(path: Path) -> list[list[str]]:
+    rows = [ln.split() for ln in path.read_text().splitlines() if ln and not ln.startswith("#")]
+    assert all(len(r) == 8 for r in rows)
+    return rows
+
+
+# -- run / eval / compare on a real log excerpt ----------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def run_dir(intel_excerpt, tmp_path_factory):  # noqa: F811
+    log, relations = intel_excerpt
+    out = tmp_path_factory.mktemp("run")
+    code = main(
+        [
+            "run",
+            str(log),
+            "--method",
+            "fusion",
+            "--particles",
+            "6",
+            "--relations",
+            str(relations),
+            "--out",
+            str(out),
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    return out
+
+
+def test_run_writes_outputs(run_dir, intel_excerpt):  # noqa: F811
+    log, relations = intel_excerpt
+    summary = json.loads((run_dir / "summary.json").read_text())
+    for key in SUMMARY_KEYS:
+        assert key in summary, key
+    assert summary["method"] == "fusion" and summary["particles"] == 6
+    assert summary["relations"]["used"] == len(read_relations(relations))
+    scans = read_carmen(log).scans
+    assert summary["scans"] == len(scans)
+    assert len(_tum_lines(run_dir / "trajectory.tum")) == len(scans)
+    assert (run_dir / "map.pgm").read_bytes()[:2] == b"P5"
+    assert yaml.safe_load((run_dir / "map.yaml").read_text())["image"] == "map.pgm"
+    corrected = read_carmen(run_dir / "corrected.clf")
+    np.testing.assert_array_equal(corrected.scan_stamps().round(6), read_carmen(log).scan_stamps())
+    assert (run_dir / "map.png").stat().st_size > 1000
+
+
+def test_eval_reproduces_relations_on_raw_odometry(capsys, intel_excerpt, tmp_path):  # noqa: F811
+    log, relations_file = intel_excerpt
+    out_json = tmp_path / "eval.json"
+    code, out, err = _run(
+        capsys, "eval", str(log), "--relations", str(relations_file), "--json", str(out_json)
+    )
+    assert code == 0, err
+    carmen = read_carmen(log)
+    expected = evaluate_relations(
+        read_relations(relations_file), carmen.scan_stamps(), carmen.scan_odometry()
+    )
+    data = json.loads(out_json.read_text())
+    trans = data["relations"]["translational_m"]
+    assert trans["mean"] == pytest.approx(expected.translational.mean, rel=1e-12)
+    assert trans["std"] == pytest.approx(expected.translational.std, rel=1e-12)
+    assert data["relations"]["rotational_deg"]["mean"] == pytest.approx(
+        expected.rotational_deg.mean, rel=1e-12
+    )
+    assert f"{expected.translational.mean:.4f} ± {expected.translational.std:.4f}" in out
+
+
+def test_eval_of_run_outputs_matches_run(capsys, run_dir, intel_excerpt, tmp_path):  # noqa: F811
+    _, relations_file = intel_excerpt
+    expected = json.loads((run_dir / "summary.json").read_text())["relations"]
+    for name in ("trajectory.tum", "corrected.clf"):
+        out_json = tmp_path / f"{name}.json"
+        args = ["eval", str(run_dir / name), "--relations", str(relations_file)]
+        if name.endswith(".tum"):
+            # A relation time far from every pose is moved by the log's odometry, as in `run`.
+            args += ["--odometry", str(intel_excerpt[0])]
+        code, _, err = _run(capsys, *args, "--json", str(out_json))
+        assert code == 0, err
+        got = json.loads(out_json.read_text())["relations"]
+        assert got["translational_m"]["mean"] == pytest.approx(
+            expected["translational_m"]["mean"], abs=2e-6
+        )
+        assert got["used"] == expected["used"]
+
+
+def test_compare_writes_table_and_figure(capsys, intel_excerpt, tmp_path):  # noqa: F811
+    log, relations = intel_excerpt
+    code, out, err = _run(
+        capsys,
+        "compare",
+        str(log),
+        "--methods",
+        "rbpf,gmapping,fusion",
+        "--particles",
+        "5",
+        "--relations",
+        str(relations),
+        "--out",
+        str(tmp_path),
+        "--quiet",
+    )
+    assert code == 0, err
+    for method in ("rbpf", "gmapping", "fusion", "raw odometry"):
+        assert method in out
+    table = (tmp_path / "compare.md").read_text()
+    assert table.count("\n| ") >= 5 and "rel. trans [m]" in table
+    runs = json.loads((tmp_path / "compare.json").read_text())["runs"]
+    assert [r["method"] for r in runs] == ["rbpf", "gmapping", "fusion"]
+    assert all(set(SUMMARY_KEYS) <= set(r) for r in runs)
+    assert (tmp_path / "compare.png").read_bytes()[:4] == b"\x89PNG"
+    for method in ("rbpf", "gmapping", "fusion"):
+        assert (tmp_path / method / "summary.json").exists()
+
+
+# -- the simulator ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def demo_run(tmp_path_factory):
+    pytest.importorskip("fusion_slam.sim")
+    out = tmp_path_factory.mktemp("demo")
+    argv = ["demo", "--out", str(out), "--particles", "4", "--duration", "15", "--quiet"]
+    return out, argv
+
+
+def test_demo(capsys, demo_run):
+    out, argv = demo_run
+    code, stdout, err = _run(capsys, *argv)
+    assert code == 0, err
+    for name in ("map.pgm", "map.yaml", "map.png", "trajectory.tum", "truth.tum", "summary.json"):
+        assert (out / name).exists(), name
+    assert "ATE RMSE" in stdout and "raw odometry" in stdout and "compute time" in stdout
+    est_stamps, _ = read_tum(out / "trajectory.tum")
+    true_stamps, _ = read_tum(out / "truth.tum")
+    np.testing.assert_array_equal(est_stamps, true_stamps)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["input"] == "sim:turtlebot3_house" and summary["method"] == "fusion"
+    assert "ate" in summary and "map_accuracy" in summary
+    # `eval` against the simulator's truth gives the ATE the demo reported.
+    code, stdout, err = _run(
+        capsys, "eval", str(out / "trajectory.tum"), "--truth", str(out / "truth.tum")
+    )
+    assert code == 0, err
+    assert f"{summary['ate']['translational_m']['rmse']:.4f}" in stdout
+
+
+def test_run_sim_with_config_file(capsys, tmp_path):
+    pytest.importorskip("fusion_slam.sim")
+    config = tmp_path / "gmapping.yaml"
+    config.write_text("slam_gmapping:\n  particles: 3\n  linearUpdate: 0.2\n")
+    code, stdout, err = _run(
+        capsys,
+        "run",
+        "sim:turtlebot3_house",
+        "--method",
+        "gmapping",
+        "--config",
+        str(config),
+        "--duration",
+        "8",
+        "--out",
+        str(tmp_path / "out"),
+        "--no-figure",
+        "--quiet",
+    )
+    assert code == 0, err
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["particles"] == 3 and summary["config"]["linear_update"] == 0.2
+    assert summary["method"] == "gmapping" and "ate" in summary
+    assert "ATE RMSE" in stdout
+
+
+# -- user mistakes ---------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def mistakes(tmp_path_factory, intel_excerpt):  # noqa: F811
+    root = tmp_path_factory.mktemp("mistakes")
+    (root / "image.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 4)
+    (root / "bad.yaml").write_text("particles: [1\n")
+    (root / "unknown.yaml").write_text("warp_drive: 9\n")
+    (root / "notes.txt").write_text("hello world\n")
+    other = root / "other.relations"
+    other.write_text("1.0 2.0 0.1 0 0 0 0 0.01\n")
+    return root, intel_excerpt[0]
+
+
+MISTAKES = [
+    ["run", "{root}/missing.clf"],
+    ["run", "{root}/image.png"],
+    ["run", "{log}", "--particles", "0"],
+    ["run", "{log}", "--particles", "many"],
+    ["run", "{log}", "--method", "kalman"],
+    ["run", "{log}", "--config", "{root}/bad.yaml"],
+    ["run", "{log}", "--config", "{root}/unknown.yaml"],
+    ["run", "{log}", "--config", "{root}/missing.yaml"],
+    ["run", "{log}", "--set", "resolution=-1"],
+    ["run", "{log}", "--set", "warp=1"],
+    ["run", "{log}", "--relations", "{root}/missing.relations"],
+    ["run", "{log}", "--relations", "{root}/notes.txt"],
+    ["run", "{log}", "--relations", "{root}/other.relations"],
+    ["run", "sim:atlantis"],
+    ["run", "{log}", "--out", "{root}/notes.txt"],
+    ["run"],
+    ["explode"],
+    [],
+    ["compare", "{log}", "--methods", "rbpf,kalman"],
+    ["compare", "{root}/missing.clf"],
+    ["eval", "{root}/missing.tum", "--relations", "{root}/other.relations"],
+    ["eval", "{root}/notes.txt", "--relations", "{root}/other.relations"],
+    ["eval", "{log}"],
+    ["eval", "{log}", "--truth", "{root}/missing.tum"],
+    ["demo", "--particles", "-2"],
+    ["demo", "--duration", "soon"],
+]
+
+
+@pytest.mark.parametrize("argv", MISTAKES, ids=[" ".join(a) or "(none)" for a in MISTAKES])
+def test_user_mistakes_give_one_line(capsys, mistakes, argv):
+    root, log = mistakes
+    filled = [a.format(root=root, log=log) for a in argv]
+    code, _, err = _run(capsys, *filled)
+    _assert_one_line_error(code, err)
+
+
+def test_help_is_complete(capsys):
+    code, out, _ = _run(capsys, "--help")
+    assert code == 0
+    for command in ("demo", "run", "eval", "compare"):
+        assert command in out
+    code, out, _ = _run(capsys, "run", "--help")
+    assert code == 0
+    for option in (
+        "--method",
+        "--particles",
+        "--config",
+        "--relations",
+        "--out",
+        "--seed",
+        "--threads",
+        "--align",
+        "--quiet",
+        "--progress",
+        "--duration",
+    ):
+        assert option in out, option
+
+
+def test_console_script_subprocess(tmp_path):
+    script = shutil.which("fusion-slam")
+    command = [script] if script else [sys.executable, "-m", "fusion_slam"]
+    missing = tmp_path / "missing.clf"
+    done = subprocess.run(
+        [*command, "run", str(missing)], capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 1
+    assert done.stderr.strip() == f"fusion-slam: error: input not found: {missing}"
+    assert done.stdout == ""
+    done = subprocess.run(
+        [sys.executable, "-m", "fusion_slam", "--version"], capture_output=True, text=True
+    )
+    assert done.returncode == 0 and done.stdout.startswith("fusion-slam ")
