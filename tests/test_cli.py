@@ -160,6 +160,22 @@ def test_compare_writes_table_and_figure(capsys, intel_excerpt, tmp_path):  # no
         assert (tmp_path / method / "summary.json").exists()
 
 
+def test_run_on_ros_bag(capsys, tmp_path):
+    pytest.importorskip("rosbags")
+    from test_io_rosbag import write_bag
+
+    bag = tmp_path / "drive.bag"
+    write_bag(bag, ros1=True, use_tf=False)
+    code, out, err = _run(
+        capsys, "run", str(bag), "--particles", "3", "--out", str(tmp_path / "out"), "--quiet"
+    )
+    assert code == 0, err
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["input_kind"] == "bag" and summary["scans"] == 10
+    assert len(_tum_lines(tmp_path / "out" / "trajectory.tum")) == 10
+    assert "no ground truth" in out
+
+
 # -- the simulator ---------------------------------------------------------------------------
 
 
