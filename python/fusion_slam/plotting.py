@@ -7,6 +7,7 @@ in the default colour cycle.
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -46,18 +47,30 @@ class MapPanel:
     trajectories: Mapping[str, np.ndarray] = field(default_factory=dict)
 
 
+_UNKNOWN_GREY = 0.8
+
+
 def _grid_image(grid: OccupancyGrid) -> np.ndarray:
-    image = np.full(grid.data.shape, 0.8, dtype=np.float32)
+    image = np.full(grid.data.shape, _UNKNOWN_GREY, dtype=np.float32)
     image[(grid.data >= 0) & (grid.data < 50)] = 1.0
     image[grid.data >= 50] = 0.0
     return image
 
 
-def draw_map(ax: Axes, panel: MapPanel) -> None:
-    """Draws ``panel`` into the matplotlib axes ``ax``."""
-    grid = panel.grid
+def _extent(grid: OccupancyGrid) -> tuple[float, float, float, float]:
     x0, y0 = grid.origin[0], grid.origin[1]
-    extent = (x0, x0 + grid.width * grid.resolution, y0, y0 + grid.height * grid.resolution)
+    return (x0, x0 + grid.width * grid.resolution, y0, y0 + grid.height * grid.resolution)
+
+
+def draw_map(
+    ax: Axes, panel: MapPanel, limits: tuple[float, float, float, float] | None = None
+) -> None:
+    """Draws ``panel`` into the matplotlib axes ``ax``; the view is ``limits`` (x0, x1, y0, y1
+    metres) or the map's extent."""
+    grid = panel.grid
+    extent = _extent(grid)
+    view = limits or extent
+    ax.set_facecolor(str(_UNKNOWN_GREY))  # beyond the map: unknown
     ax.imshow(
         _grid_image(grid),
         cmap="gray",
@@ -75,8 +88,8 @@ def draw_map(ax: Axes, panel: MapPanel) -> None:
         style = _STYLES.get(label) or {"color": next(estimates, "tab:red"), "linewidth": 1.2}
         ax.plot(xy[:, 0], xy[:, 1], label=label, **style)
     # Raw odometry may wander far off the map: the map's extent sets the view.
-    ax.set_xlim(extent[0], extent[1])
-    ax.set_ylim(extent[2], extent[3])
+    ax.set_xlim(view[0], view[1])
+    ax.set_ylim(view[2], view[3])
     if panel.trajectories:
         ax.legend(loc="best", fontsize="small", framealpha=0.8)
     ax.set_title(panel.title, fontsize="medium")
@@ -85,21 +98,22 @@ def draw_map(ax: Axes, panel: MapPanel) -> None:
     ax.set_aspect("equal")
 
 
-def _figure(columns: int, rows: int, panel_inches: float) -> Figure:
+def _figure(panels: Sequence[MapPanel], columns: int, panel_inches: float) -> Figure:
+    """A figure for ``panels`` in ``columns`` columns, each panel ``panel_inches`` wide and as
+    high as the widest-aspect map needs (plus room for the title and labels)."""
     from matplotlib.figure import Figure
 
-    return Figure(figsize=(panel_inches * columns, panel_inches * rows), layout="constrained")
+    aspect = max(p.grid.height / max(p.grid.width, 1) for p in panels)
+    rows = -(-len(panels) // columns)
+    height = panel_inches * min(max(aspect, 0.45), 1.4) + 0.8
+    return Figure(figsize=(panel_inches * columns, height * rows), layout="constrained")
 
 
 def save_map_figure(
     path: str | os.PathLike[str], panel: MapPanel, *, dpi: int = 150, inches: float = 8.0
 ) -> Path:
     """Writes one map as a PNG (``dpi`` dots per inch, ``inches`` wide). Returns the path."""
-    from matplotlib.figure import Figure
-
-    aspect = panel.grid.height / max(panel.grid.width, 1)
-    height = inches * min(max(aspect, 0.45), 1.4) + 0.8  # room for the title and labels
-    fig = Figure(figsize=(inches, height), layout="constrained")
+    fig = _figure([panel], 1, inches)
     draw_map(fig.add_subplot(1, 1, 1), panel)
     fig.savefig(path, dpi=dpi)
     return Path(path)
@@ -112,13 +126,22 @@ def save_comparison_figure(
     dpi: int = 120,
     inches: float = 6.0,
 ) -> Path:
-    """Writes maps side by side (up to 3 per row) as a PNG. Returns the path."""
+    """Writes maps side by side as a PNG (one row up to 3 maps, then 2 or 3 per row), all in
+    the same view (the union of the maps' extents). Returns the path."""
     if not panels:
         raise ValueError("save_comparison_figure needs at least one panel")
-    columns = min(3, len(panels))
-    rows = -(-len(panels) // columns)
-    fig = _figure(columns, rows, inches)
+    n = len(panels)
+    columns = n if n <= 3 else min(3, math.ceil(math.sqrt(n)))
+    rows = -(-n // columns)
+    fig = _figure(panels, columns, inches)
+    extents = np.array([_extent(p.grid) for p in panels])
+    common = (
+        float(extents[:, 0].min()),
+        float(extents[:, 1].max()),
+        float(extents[:, 2].min()),
+        float(extents[:, 3].max()),
+    )
     for i, panel in enumerate(panels):
-        draw_map(fig.add_subplot(rows, columns, i + 1), panel)
+        draw_map(fig.add_subplot(rows, columns, i + 1), panel, common)
     fig.savefig(path, dpi=dpi)
     return Path(path)
