@@ -37,3 +37,86 @@ class Filter:
     def step_count(self) -> int: ...
     @property
     def processed_count(self) -> int: ...
+
+# --- simulator (sim.rs) ---
+
+class Simulator:
+    """The simulator core behind :class:`fusion_slam.sim.Simulator` (Rust crate ``sim2d``)."""
+
+    def __init__(
+        self,
+        world: str,
+        robot: str = "burger",
+        lidar: str = "lds01",
+        seed: int = 0,
+        range_noise: float | None = None,
+        odom_noise: float | dict[str, float] | None = None,
+        laser_offset: tuple[float, float, float] | None = None,
+        controller: dict[str, float] | None = None,
+    ) -> None:
+        """world: a built-in name or the JSON text of a world; range_noise: σ metres;
+        odom_noise: a factor on the preset model or a dict of its terms; laser_offset:
+        (x m, y m, yaw rad); controller: follower tuning. Raises ValueError / TypeError."""
+    @staticmethod
+    def builtin_worlds() -> list[str]: ...
+    @property
+    def world_name(self) -> str: ...
+    @property
+    def world_source(self) -> str:
+        """The world file's ``source`` attribution, as JSON text."""
+    @property
+    def spawn(self) -> tuple[float, float, float]: ...
+    @property
+    def bounds(self) -> tuple[tuple[float, float], tuple[float, float]]: ...
+    @property
+    def explore_route(self) -> list[tuple[float, float]] | None: ...
+    @property
+    def lidar(self) -> dict[str, Any]:
+        """angle_min, angle_increment (rad), count, range_min, range_max (m), rate_hz,
+        range_noise_std (m), offset (x m, y m, yaw rad), name."""
+    @property
+    def robot(self) -> dict[str, Any]: ...
+    @property
+    def odom_noise(self) -> dict[str, float]: ...
+    @property
+    def seed(self) -> int: ...
+    @property
+    def physics_dt(self) -> float: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def truth(self) -> tuple[float, float, float]: ...
+    @property
+    def odom(self) -> tuple[float, float, float]: ...
+    def start(
+        self, waypoints: list[tuple[float, float]] | None = None, duration: float | None = None
+    ) -> None:
+        """Resets to the spawn pose at time 0 and starts a route (explore if None)."""
+    def next_frames(
+        self, max_frames: int
+    ) -> tuple[
+        npt.NDArray[np.int64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float32],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+        npt.NDArray[np.float64],
+    ]:
+        """(index (n,), stamp s (n,), ranges m (n, count), odom (n, 3), truth (n, 3),
+        command (n, 2)); n == 0 once finished. Releases the GIL."""
+    @property
+    def finished(self) -> bool: ...
+    @property
+    def route_done(self) -> bool: ...
+    @property
+    def skipped_waypoints(self) -> list[int]: ...
+    def scan_at(
+        self, pose: tuple[float, float, float], index: int = 0
+    ) -> npt.NDArray[np.float32]: ...
+    def true_grid(
+        self, resolution: float = 0.05, margin: float = 0.5
+    ) -> tuple[npt.NDArray[np.int8], float, float, float]:
+        """(data (height, width) int8 ROS values, row 0 at the lowest y, resolution m,
+        origin x m, origin y m)."""
+    def distance_to_surface(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]: ...
+    def inside_obstacle(self, points: npt.NDArray[np.float64]) -> npt.NDArray[np.bool_]: ...

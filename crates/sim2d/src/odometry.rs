@@ -52,15 +52,18 @@ impl OdometryNoise {
         separation_error: 0.0,
     };
 
-    /// Defaults for the Burger on an office floor (chosen, not measured): slip 0.002 √m,
-    /// wheel radii +0.05 % / −0.05 % (a curve of about 0.36°/m) and separation +0.5 %
-    /// (0.5 % of every turn). About 4–9° of heading error after the 90 m of `office_loop`.
+    /// Defaults resembling an uncalibrated Burger (chosen, not measured on a robot): slip
+    /// 0.002 √m, wheel radii +0.02 % / −0.02 % (a curve of 0.14°/m) and separation +0.3 %
+    /// (0.3 % of every turn). Over the exploration routes (8 seeds) the final odometry error
+    /// averages 0.2 m / 6° in `turtlebot3_world` (20 m driven), 1.4 m / 22° in
+    /// `turtlebot3_house` (90 m), 5.0 m / 30° in `office_loop` (134 m) and 10 m / 28° in
+    /// `long_corridor` (119 m).
     pub fn burger_default() -> Self {
         Self {
             slip_std: 0.002,
-            left_radius_error: 0.0005,
-            right_radius_error: -0.0005,
-            separation_error: 0.005,
+            left_radius_error: 0.0002,
+            right_radius_error: -0.0002,
+            separation_error: 0.003,
         }
     }
 
