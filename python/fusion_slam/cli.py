@@ -18,9 +18,16 @@ from typing import Any, NoReturn, TextIO
 
 import numpy as np
 
-from fusion_slam.pipeline import METHODS, InputError, PipelineResult, open_source, run_pipeline
-from fusion_slam.pipeline.metrics import RPE_DELTA_M
-from fusion_slam.pipeline.report import format_table, mean_std, metric_rows
+from fusion_slam.pipeline import (
+    METHODS,
+    InputError,
+    PipelineResult,
+    build_config,
+    load_relations,
+    open_source,
+    run_pipeline,
+)
+from fusion_slam.pipeline.report import format_table, metric_rows, number, result_table, run_rows
 
 __all__ = ["main", "DEMO_WORLD", "DEMO_PARTICLES"]
 
@@ -339,54 +346,10 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def _fmt(value: float | None, digits: int = 4, unit: str = "") -> str:
-    if value is None or (isinstance(value, float) and math.isnan(value)):
-        return "-"
-    return f"{value:.{digits}f}{unit}"
-
-
-def _timing_rows(result: PipelineResult) -> list[tuple[str, str]]:
-    per_scan = _fmt(result.ms_per_processed_scan, 1, " ms")
-    return [
-        ("input", f"{result.source.name} ({result.source.description})"),
-        (
-            "method",
-            f"{result.method}, {result.config.particles} particles, seed {result.config.seed}",
-        ),
-        ("scans", f"{result.scans} ({result.processed_scans} processed)"),
-        ("wall time", f"{result.wall_time_s:.2f} s ({per_scan} per processed scan)"),
-        ("peak RSS", f"{result.peak_rss_mb:.0f} MB (maps {result.map_memory_mb:.1f} MB)"),
-    ]
-
-
-def _result_table(result: PipelineResult) -> str:
-    estimate = dict(metric_rows(result.metrics))
-    odometry = dict(metric_rows(result.odometry_metrics))
-    rows = [(name, value, odometry.get(name, "-")) for name, value in estimate.items()]
-    accuracy = result.map_accuracy
-    if accuracy is not None:
-        rows += [
-            (
-                f"map F1 within {accuracy.tolerance:g} m (precision / recall)",
-                f"{_fmt(accuracy.f1, 3)} ({_fmt(accuracy.precision, 3)} / "
-                f"{_fmt(accuracy.recall, 3)})",
-                "-",
-            ),
-            (
-                "map: mean distance to true surface [m]",
-                _fmt(accuracy.distance.mean if accuracy.distance else None),
-                "-",
-            ),
-        ]
-    if not rows:
-        return "no ground truth: give --relations FILE, or use a sim:WORLD input"
-    return format_table(("metric", result.method, "raw odometry"), rows)
-
-
 def _print_run(result: PipelineResult, out: Path) -> None:
-    print(format_table(("run", ""), _timing_rows(result)))
+    print(format_table(("run", ""), run_rows(result)))
     print()
-    print(_result_table(result))
+    print(result_table(result))
     print()
     print(f"outputs in {out}")
 
@@ -435,14 +398,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     accuracy = result.map_accuracy
     if accuracy is not None:
         print(
-            f"map accuracy within {accuracy.tolerance:g} m: F1 {_fmt(accuracy.f1, 3)} "
-            f"(precision {_fmt(accuracy.precision, 3)}, recall {_fmt(accuracy.recall, 3)}), "
+            f"map accuracy within {accuracy.tolerance:g} m: F1 {number(accuracy.f1, 3)} "
+            f"(precision {number(accuracy.precision, 3)}, recall {number(accuracy.recall, 3)}), "
             "mean distance to the true walls "
-            f"{_fmt(accuracy.distance.mean if accuracy.distance else None, 3)} m"
+            f"{number(accuracy.distance.mean if accuracy.distance else None, 3)} m"
         )
     print(
         f"compute time: {result.wall_time_s:.1f} s for {result.processed_scans} processed scans "
-        f"({_fmt(result.ms_per_processed_scan, 1)} ms each); simulation {simulated:.1f} s"
+        f"({number(result.ms_per_processed_scan, 1)} ms each); simulation {simulated:.1f} s"
     )
     names = ", ".join(sorted(p.name for p in files.values()))
     print(f"wrote {names} in {out.resolve()}")
@@ -461,69 +424,12 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _compare_rows(results: list[PipelineResult]) -> tuple[list[str], list[list[str]]]:
-    headers = ["method", "particles", "processed", "wall [s]", "ms/scan", "peak RSS [MB]"]
-    first = results[0]
-    has_rel = first.metrics.relations is not None
-    has_ate = first.metrics.ate is not None
-    has_map = first.map_accuracy is not None
-    if has_rel:
-        headers += ["rel. trans [m]", "rel. rot [deg]"]
-    if has_ate:
-        headers += ["ATE RMSE [m]", f"RPE trans [m per {RPE_DELTA_M:g} m]"]
-    if has_map:
-        headers += ["map F1", "map dist [m]"]
-
-    def metric_cells(metrics: Any, accuracy: Any) -> list[str]:
-        cells: list[str] = []
-        if has_rel:
-            r = metrics.relations
-            cells += [mean_std(r.translational), mean_std(r.rotational_deg, 3)]
-        if has_ate:
-            cells += [
-                _fmt(metrics.ate.rmse),
-                mean_std(metrics.rpe.translational) if metrics.rpe else "-",
-            ]
-        if has_map:
-            if accuracy is None:
-                cells += ["-", "-"]
-            else:
-                dist = accuracy.distance.mean if accuracy.distance else None
-                cells += [_fmt(accuracy.f1, 3), _fmt(dist)]
-        return cells
-
-    rows = []
-    for r in results:
-        rows.append(
-            [
-                r.method,
-                str(r.config.particles),
-                str(r.processed_scans),
-                f"{r.wall_time_s:.2f}",
-                _fmt(r.ms_per_processed_scan, 1),
-                f"{r.peak_rss_mb:.0f}",
-            ]
-            + metric_cells(r.metrics, r.map_accuracy)
-        )
-    if has_rel or has_ate:
-        rows.append(
-            ["raw odometry", "-", "-", "-", "-", "-"] + metric_cells(first.odometry_metrics, None)
-        )
-    return headers, rows
-
-
 def _cmd_compare(args: argparse.Namespace) -> int:
-    import json
-
-    from fusion_slam.io.outputs import summary_dict
-    from fusion_slam.pipeline import load_relations
-    from fusion_slam.pipeline.report import jsonable
+    from fusion_slam.pipeline.compare import comparison_rows, write_comparison
 
     note = _Notes(not _progress_wanted(args))
     kwargs = _pipeline_kwargs(args)
     # Fail on a bad method/config/relations file before the (possibly long) input read.
-    from fusion_slam.pipeline import build_config
-
     for method in args.methods:
         build_config(
             config_file=args.config,
@@ -547,113 +453,36 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         _write(result, out / method, figure=not args.no_figure)
         note(f"{method}: {result.wall_time_s:.2f} s, {result.processed_scans} processed scans")
         results.append(result)
-    headers, rows = _compare_rows(results)
-    table = format_table(headers, rows)
-    markdown = format_table(headers, rows, markdown=True)
     try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "compare.md").write_text(
-            f"# {source.name}\n\n{source.description}\n\n{markdown}\n\n"
-            "Peak RSS is the process's peak so far (the methods run one after the other in one "
-            "process).\n",
-            encoding="utf-8",
-        )
-        summaries = [summary_dict(r) for r in results]
-        (out / "compare.json").write_text(
-            json.dumps(
-                jsonable({"input": source.name, "runs": summaries}), indent=2, allow_nan=False
-            )
-            + "\n",
-            encoding="utf-8",
-        )
-        if not args.no_figure:
-            _compare_figure(out / "compare.png", results)
+        written = write_comparison(out, results, figure=not args.no_figure)
     except OSError as exc:
         raise InputError(f"cannot write the comparison into {out}: {exc.strerror or exc}") from None
+    table = format_table(*comparison_rows(results))
     print(table)
     print()
-    print(
-        f"outputs in {out} (compare.md, compare.json"
-        + ("" if args.no_figure else ", compare.png")
-        + ", one directory per method)"
-    )
+    names = ", ".join(p.name for p in written.values())
+    print(f"outputs in {out} ({names}, one directory per method)")
     return 0
-
-
-def _compare_figure(path: Path, results: list[PipelineResult]) -> None:
-    from fusion_slam.plotting import MapPanel, save_comparison_figure
-
-    panels = []
-    first = results[0]
-    if first.true_grid is not None:
-        tracks = {"true": first.source.truth} if first.source.truth is not None else {}
-        panels.append(MapPanel("true map", first.true_grid, tracks))
-    for r in results:
-        tracks = {} if r.source.truth is None else {"true": r.source.truth}
-        tracks[f"{r.method} estimate"] = r.poses
-        title = f"{r.method} ({r.config.particles} particles, {r.wall_time_s:.1f} s)"
-        if r.metrics.ate is not None:
-            title += f", ATE {r.metrics.ate.rmse:.3f} m"
-        elif r.metrics.relations is not None:
-            title += f", rel. {r.metrics.relations.translational.mean:.3f} m"
-        panels.append(MapPanel(title, r.grid, tracks))
-    save_comparison_figure(path, panels)
-
-
-def _read_trajectory(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """(stamps, poses, odometry table or None) of a TUM file or a CARMEN log."""
-    from fusion_slam.io._compressed import open_text
-
-    file = Path(path)
-    if not file.is_file():
-        raise InputError(f"trajectory file not found: {path}")
-    try:
-        with open_text(file) as stream:
-            first = next(
-                (ln.split()[0] for ln in stream if ln.strip() and not ln.lstrip().startswith("#")),
-                "",
-            )
-    except (OSError, EOFError) as exc:
-        raise InputError(f"cannot read {path}: {exc}") from None
-    if first[:1].isalpha():
-        source = open_source(str(file))
-        return source.stamps, source.scan_odometry, source.odometry
-    from fusion_slam.io.tum import read_tum
-
-    try:
-        stamps, poses = read_tum(file)
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise InputError(f"{path}: not a TUM trajectory or CARMEN log: {exc}") from None
-    if stamps.size == 0:
-        raise InputError(f"{path}: the trajectory is empty")
-    return stamps, poses, None
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
     import json
 
-    from fusion_slam.io.tum import read_tum
-    from fusion_slam.pipeline import evaluate_trajectory, load_relations
+    from fusion_slam.pipeline import evaluate_trajectory
     from fusion_slam.pipeline.report import jsonable, metrics_dict
+    from fusion_slam.pipeline.trajectory_file import read_trajectory_file, read_tum_file
 
     if not args.relations and not args.truth:
         raise InputError("eval needs --relations FILE and/or --truth FILE.tum")
     relations = load_relations(args.relations) if args.relations else None
-    stamps, poses, odometry = _read_trajectory(args.trajectory)
+    stamps, poses, odometry = read_trajectory_file(args.trajectory)
     if args.odometry:
         odometry = open_source(args.odometry).odometry
     elif odometry is None:
         odometry = np.column_stack([stamps, poses])
     truth = truth_stamps = None
     if args.truth:
-        if not Path(args.truth).is_file():
-            raise InputError(f"truth file not found: {args.truth}")
-        try:
-            truth_stamps, truth = read_tum(args.truth)
-        except (OSError, UnicodeDecodeError, ValueError) as exc:
-            raise InputError(f"{args.truth}: not a TUM trajectory: {exc}") from None
-        if truth_stamps.size == 0:
-            raise InputError(f"{args.truth}: the trajectory is empty")
+        truth_stamps, truth = read_tum_file(args.truth, "truth")
     metrics = evaluate_trajectory(
         stamps,
         poses,

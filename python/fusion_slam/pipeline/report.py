@@ -6,10 +6,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from fusion_slam.eval import ErrorStats, MapAccuracy, RelationsResult, TrajectoryError
 from fusion_slam.pipeline.metrics import RPE_DELTA_M, TrajectoryMetrics
+
+if TYPE_CHECKING:
+    from fusion_slam.pipeline.run import PipelineResult
 
 __all__ = [
     "jsonable",
@@ -19,6 +22,9 @@ __all__ = [
     "metric_rows",
     "format_table",
     "mean_std",
+    "number",
+    "run_rows",
+    "result_table",
 ]
 
 _DEG = 180.0 / math.pi
@@ -94,6 +100,13 @@ def map_accuracy_dict(accuracy: MapAccuracy) -> dict[str, Any]:
     }
 
 
+def number(value: float | None, digits: int = 4, unit: str = "") -> str:
+    """``value`` with ``digits`` decimals and ``unit``; ``"-"`` for ``None`` or NaN."""
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "-"
+    return f"{value:.{digits}f}{unit}"
+
+
 def mean_std(stats: ErrorStats | None, digits: int = 4) -> str:
     """``"mean ± std"`` with ``digits`` decimals, ``"-"`` for ``None``."""
     if stats is None:
@@ -148,3 +161,43 @@ def format_table(
     lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths, strict=True)) for row in cells]
     lines.insert(1, "  ".join("-" * w for w in widths))
     return "\n".join(line.rstrip() for line in lines)
+
+
+def run_rows(result: PipelineResult) -> list[tuple[str, str]]:
+    """(what, value) rows about a run: input, method, scans, wall time, memory."""
+    per_scan = number(result.ms_per_processed_scan, 1, " ms")
+    return [
+        ("input", f"{result.source.name} ({result.source.description})"),
+        (
+            "method",
+            f"{result.method}, {result.config.particles} particles, seed {result.config.seed}",
+        ),
+        ("scans", f"{result.scans} ({result.processed_scans} processed)"),
+        ("wall time", f"{result.wall_time_s:.2f} s ({per_scan} per processed scan)"),
+        ("peak RSS", f"{result.peak_rss_mb:.0f} MB (maps {result.map_memory_mb:.1f} MB)"),
+    ]
+
+
+def result_table(result: PipelineResult) -> str:
+    """The metric table of a run, the estimate next to the raw odometry."""
+    estimate = dict(metric_rows(result.metrics))
+    odometry = dict(metric_rows(result.odometry_metrics))
+    rows = [(name, value, odometry.get(name, "-")) for name, value in estimate.items()]
+    accuracy = result.map_accuracy
+    if accuracy is not None:
+        rows += [
+            (
+                f"map F1 within {accuracy.tolerance:g} m (precision / recall)",
+                f"{number(accuracy.f1, 3)} ({number(accuracy.precision, 3)} / "
+                f"{number(accuracy.recall, 3)})",
+                "-",
+            ),
+            (
+                "map: mean distance to true surface [m]",
+                number(accuracy.distance.mean if accuracy.distance else None),
+                "-",
+            ),
+        ]
+    if not rows:
+        return "no ground truth: give --relations FILE, or use a sim:WORLD input"
+    return format_table(("metric", result.method, "raw odometry"), rows)
