@@ -181,7 +181,6 @@ def test_run_on_ros_bag(capsys, tmp_path):
 
 @pytest.fixture(scope="module")
 def demo_run(tmp_path_factory):
-    pytest.importorskip("fusion_slam.sim")
     out = tmp_path_factory.mktemp("demo")
     argv = ["demo", "--out", str(out), "--particles", "4", "--duration", "15", "--quiet"]
     return out, argv
@@ -209,7 +208,6 @@ def test_demo(capsys, demo_run):
 
 
 def test_run_sim_with_config_file(capsys, tmp_path):
-    pytest.importorskip("fusion_slam.sim")
     config = tmp_path / "gmapping.yaml"
     config.write_text("slam_gmapping:\n  particles: 3\n  linearUpdate: 0.2\n")
     code, stdout, err = _run(

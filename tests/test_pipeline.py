@@ -24,12 +24,16 @@ from fusion_slam.pipeline import (
 )
 from fusion_slam.pipeline.metrics import relations_within
 
-DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "radish"
+DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "radish"
 INTEL = DATA / "intel.clf.bz2"
 INTEL_RELATIONS = DATA / "intel.relations"
 EXCERPT_SCANS = 500
 
-needs_data = pytest.mark.skipif(not INTEL.exists(), reason="shared radish data not present")
+
+def _require(path: Path) -> Path:
+    if not path.exists():
+        pytest.fail(f"test data {path} is missing: the shared/ folder must sit beside the clone")
+    return path
 
 
 def cut_carmen_log(source: Path, target: Path, scans: int) -> Path:
@@ -63,11 +67,9 @@ def relations_inside(relations: Path, log: Path, target: Path) -> Path:
 @pytest.fixture(scope="session")
 def intel_excerpt(tmp_path_factory) -> tuple[Path, Path]:
     """The first 500 scans of intel and the relations among them."""
-    if not INTEL.exists():
-        pytest.skip("shared radish data not present")
     root = tmp_path_factory.mktemp("intel")
-    log = cut_carmen_log(INTEL, root / "intel_head.clf", EXCERPT_SCANS)
-    return log, relations_inside(INTEL_RELATIONS, log, root / "intel_head.relations")
+    log = cut_carmen_log(_require(INTEL), root / "intel_head.clf", EXCERPT_SCANS)
+    return log, relations_inside(_require(INTEL_RELATIONS), log, root / "intel_head.relations")
 
 
 # -- configuration files ---------------------------------------------------------------------
@@ -161,7 +163,6 @@ def test_source_errors(tmp_path):
         open_source(str(bad))
 
 
-@needs_data
 def test_carmen_source_keeps_recorded_stamps(intel_excerpt):
     log, _ = intel_excerpt
     source = open_source(str(log))
@@ -172,9 +173,7 @@ def test_carmen_source_keeps_recorded_stamps(intel_excerpt):
 
 
 def test_relations_within():
-    relations = read_relations(INTEL_RELATIONS) if INTEL_RELATIONS.exists() else None
-    if relations is None:
-        pytest.skip("shared radish data not present")
+    relations = read_relations(_require(INTEL_RELATIONS))
     lo, hi = relations.t1.min() + 100.0, relations.t1.min() + 400.0
     inside = relations_within(relations, np.array([lo, hi]))
     assert 0 < len(inside) < len(relations)
@@ -190,7 +189,6 @@ def excerpt_run(intel_excerpt):
     return run_pipeline(str(log), method="gmapping", particles=8, relations=relations)
 
 
-@needs_data
 def test_run_on_log_excerpt(excerpt_run, intel_excerpt):
     log, relations_file = intel_excerpt
     r = excerpt_run
@@ -213,7 +211,6 @@ def test_run_on_log_excerpt(excerpt_run, intel_excerpt):
     assert summary["steps"] == r.scans and summary["processed"] == r.processed_scans
 
 
-@needs_data
 def test_outputs_parse(excerpt_run, tmp_path):
     files = write_outputs(excerpt_run, tmp_path)
     names = {p.name for p in files.values()}
@@ -272,7 +269,6 @@ SIM_SECONDS = 20.0
 
 @pytest.fixture(scope="module")
 def sim_run():
-    pytest.importorskip("fusion_slam.sim")
     return run_pipeline(
         "sim:turtlebot3_house", method="fusion", particles=5, duration=SIM_SECONDS, seed=1
     )
@@ -302,6 +298,5 @@ def test_sim_run_has_ground_truth_metrics(sim_run, tmp_path):
 
 
 def test_unknown_world():
-    pytest.importorskip("fusion_slam.sim")
     with pytest.raises(InputError, match="unknown simulator world 'atlantis'.*turtlebot3_house"):
         open_source("sim:atlantis")
