@@ -207,6 +207,23 @@ def test_demo(capsys, demo_run):
     assert f"{summary['ate']['translational_m']['rmse']:.4f}" in stdout
 
 
+def test_run_on_simulated_carmen_log(capsys, tmp_path):
+    from fusion_slam.sim import Simulator
+
+    sim = Simulator("turtlebot3_house", seed=2)
+    log = sim.write_carmen(tmp_path / "sim.clf", sim.run(duration=10.0))
+    out = tmp_path / "out"
+    code, stdout, err = _run(
+        capsys, "run", str(log), "--particles", "3", "--out", str(out), "--quiet", "--no-figure"
+    )
+    assert code == 0, err
+    summary = json.loads((out / "summary.json").read_text())
+    # TRUEPOS lines are ground truth; the 360° LDS-01 fan cannot be written as FLASER lines.
+    assert summary["input_kind"] == "carmen" and "ate" in summary
+    assert "ATE RMSE" in stdout
+    assert not (out / "corrected.clf").exists()
+
+
 def test_run_sim_with_config_file(capsys, tmp_path):
     config = tmp_path / "gmapping.yaml"
     config.write_text("slam_gmapping:\n  particles: 3\n  linearUpdate: 0.2\n")

@@ -5,7 +5,8 @@
 | ``trajectory.tum`` | estimated pose of every scan (TUM format; stamps as recorded) |
 | ``odometry.tum`` | the raw odometry of every scan, from the same start pose |
 | ``truth.tum`` | the true pose of every scan (only with ground truth) |
-| ``corrected.clf`` | CARMEN log of the scans with the corrected poses (original stamps) |
+| ``corrected.clf`` | CARMEN log of the scans with the corrected poses (original stamps); |
+|  | only for a FLASER beam geometry (180° fans), the only one its FLASER lines can carry |
 | ``map.pgm``, ``map.yaml`` | the best particle's map, ROS map_server format |
 | ``map.png`` | the map with the estimated (and true, and odometry) trajectory |
 | ``diagnostics.csv`` | the filter's per-step diagnostics |
@@ -16,6 +17,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Collection
 from pathlib import Path
@@ -23,8 +25,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from fusion_slam.io.carmen import write_carmen_corrected
+from fusion_slam.io.carmen import flaser_laser_spec, write_carmen_corrected
 from fusion_slam.io.tum import write_tum
+from fusion_slam.laser import LaserSpec
 
 if TYPE_CHECKING:
     from fusion_slam.pipeline.run import PipelineResult
@@ -36,6 +39,15 @@ __all__ = [
     "write_outputs",
     "write_diagnostics_csv",
 ]
+
+
+def flaser_geometry(laser: LaserSpec) -> bool:
+    """Whether a reader of FLASER lines would give these scans their true beam angles (see
+    :func:`fusion_slam.io.carmen.flaser_laser_spec`)."""
+    assumed = flaser_laser_spec(laser.count)
+    return math.isclose(laser.angle_min, assumed.angle_min, abs_tol=1e-9) and math.isclose(
+        laser.angle_increment, assumed.angle_increment, rel_tol=1e-9
+    )
 
 
 def summary_dict(result: PipelineResult) -> dict[str, Any]:
@@ -144,7 +156,7 @@ def write_outputs(
     if "truth" in wanted and truth is not None:
         written["truth"] = out / "truth.tum"
         write_tum(written["truth"], stamps, truth)
-    if "corrected" in wanted:
+    if "corrected" in wanted and flaser_geometry(result.source.laser):
         written["corrected"] = out / "corrected.clf"
         write_carmen_corrected(written["corrected"], stamps, result.poses, result.source.scans)
     if "map" in wanted or "map_yaml" in wanted:
