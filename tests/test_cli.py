@@ -15,18 +15,7 @@ import yaml
 from fusion_slam.cli import main
 from fusion_slam.eval import evaluate_relations, read_relations
 from fusion_slam.io import read_carmen, read_tum
-from test_pipeline import intel_excerpt  # noqa: F401 (fixture)
-
-SUMMARY_KEYS = (
-    "input",
-    "method",
-    "particles",
-    "scans",
-    "processed_scans",
-    "wall_time_s",
-    "ms_per_processed_scan",
-    "peak_rss_mb",
-)
+from test_pipeline import SUMMARY_KEYS, intel_excerpt  # noqa: F401 (fixture)
 
 
 def _run(capsys, *argv: str) -> tuple[int, str, str]:

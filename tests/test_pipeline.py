@@ -28,6 +28,17 @@ DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "radish"
 INTEL = DATA / "intel.clf.bz2"
 INTEL_RELATIONS = DATA / "intel.relations"
 EXCERPT_SCANS = 500
+SUMMARY_KEYS = (
+    "input",
+    "method",
+    "particles",
+    "scans",
+    "processed_scans",
+    "wall_time_s",
+    "ms_per_processed_scan",
+    "peak_rss_mb",
+)
+"""Keys every summary.json has."""
 
 
 def _require(path: Path) -> Path:
@@ -225,20 +236,7 @@ def test_outputs_parse(excerpt_run, tmp_path):
         "summary.json",
     }
     summary = json.loads((tmp_path / "summary.json").read_text())
-    for key in (
-        "input",
-        "method",
-        "particles",
-        "scans",
-        "processed_scans",
-        "wall_time_s",
-        "ms_per_processed_scan",
-        "peak_rss_mb",
-        "relations",
-        "odometry_relations",
-        "diagnostics",
-        "config",
-    ):
+    for key in (*SUMMARY_KEYS, "relations", "odometry_relations", "diagnostics", "config"):
         assert key in summary, key
     assert summary["method"] == "gmapping" and summary["particles"] == 8
     assert summary["scans"] == EXCERPT_SCANS

@@ -12,7 +12,7 @@ import math
 import sys
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NoReturn, TextIO
 
@@ -49,24 +49,19 @@ class _Parser(argparse.ArgumentParser):
         raise _UsageError(f"{message} (see '{self.prog} --help')")
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
-    return value
+def _whole_number(minimum: int) -> Callable[[str], int]:
+    """An argparse type: an int >= ``minimum``."""
 
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
 
-def _non_negative_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
+    return parse
 
 
 def _positive_float(text: str) -> float:
@@ -135,7 +130,7 @@ def _add_filter_options(p: argparse.ArgumentParser, *, particles_default: int | 
     p.add_argument(
         "--particles",
         metavar="N",
-        type=_positive_int,
+        type=_whole_number(1),
         default=particles_default,
         help=f"number of particles (default: {default})",
     )
@@ -147,12 +142,12 @@ def _add_filter_options(p: argparse.ArgumentParser, *, particles_default: int | 
         "given here override it",
     )
     p.add_argument(
-        "--seed", metavar="N", type=_non_negative_int, default=0, help="random seed (default 0)"
+        "--seed", metavar="N", type=_whole_number(0), default=0, help="random seed (default 0)"
     )
     p.add_argument(
         "--threads",
         metavar="N",
-        type=_non_negative_int,
+        type=_whole_number(0),
         default=None,
         help="worker threads, 0 = one per core (default); results do not depend on it",
     )
@@ -195,7 +190,7 @@ def _add_advanced_options(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--sim-seed",
         metavar="N",
-        type=_non_negative_int,
+        type=_whole_number(0),
         help="simulator seed (sim: inputs; default: --seed)",
     )
     g.add_argument("--no-figure", action="store_true", help="do not draw the PNG figure(s)")

@@ -209,22 +209,16 @@ def run_pipeline(
     poses = np.ascontiguousarray(slam.trajectory()[:, 1:4])
     start = source.truth[0] if source.truth is not None else source.scan_odometry[0]
     odometry = odometry_from(start, source.scan_odometry)
-    stamps = source.stamps
-    metrics = evaluate_trajectory(
-        stamps,
-        poses,
-        relations=relations,
-        odometry=source.odometry,
-        truth=source.truth,
-        align=align,
-    )
-    odometry_metrics = evaluate_trajectory(
-        stamps,
-        odometry,
-        relations=relations,
-        odometry=source.odometry,
-        truth=source.truth,
-        align=align,
+    metrics, odometry_metrics = (
+        evaluate_trajectory(
+            source.stamps,
+            trajectory,
+            relations=relations,
+            odometry=source.odometry,
+            truth=source.truth,
+            align=align,
+        )
+        for trajectory in (poses, odometry)
     )
     grid = slam.map()
     true_grid = source.true_grid_at(config.resolution) if source.true_grid_at else None
