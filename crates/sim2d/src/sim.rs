@@ -136,6 +136,8 @@ pub struct Simulator {
     physics_steps: u64,
     next_frame: u64,
     last_command: (f64, f64),
+    /// The control of [`Simulator::advance`] said stop; cleared by `reset` and `start_route`.
+    halted: bool,
 }
 
 impl Simulator {
@@ -157,6 +159,7 @@ impl Simulator {
             physics_steps: 0,
             next_frame: 0,
             last_command: (0.0, 0.0),
+            halted: false,
         })
     }
 
@@ -178,6 +181,7 @@ impl Simulator {
         self.physics_steps = 0;
         self.next_frame = 0;
         self.last_command = (0.0, 0.0);
+        self.halted = false;
         Ok(())
     }
 
@@ -279,7 +283,9 @@ impl Simulator {
     /// Advances frame by frame under `control` — called every physics step with the true pose
     /// and the step length, returning a command or `None` to stop — capturing up to
     /// `max_frames` frame states. Returns the states and whether the run ended (control said
-    /// `None`, or `end_time` seconds were reached; the frame at the end is included).
+    /// `None`, or `end_time` seconds were reached; the frame at the end is included). Once
+    /// control has said `None`, later calls only capture that final frame (if not yet) until
+    /// [`Simulator::reset`] or [`Simulator::start_route`].
     pub fn advance<C>(
         &mut self,
         mut control: C,
@@ -291,19 +297,18 @@ impl Simulator {
     {
         let mut states = Vec::with_capacity(max_frames.min(4096));
         let dt = self.physics_dt();
-        let mut stopped = false;
         while states.len() < max_frames {
             states.push(self.capture_state());
-            if stopped || self.time() >= end_time - 1e-9 {
+            if self.halted || self.time() >= end_time - 1e-9 {
                 return (states, true);
             }
             for _ in 0..self.steps_per_frame {
-                let command = if stopped {
+                let command = if self.halted {
                     None
                 } else {
                     control(&self.robot.pose(), dt)
                 };
-                stopped |= command.is_none();
+                self.halted |= command.is_none();
                 self.physics_step(command.unwrap_or((0.0, 0.0)));
             }
         }
@@ -312,7 +317,11 @@ impl Simulator {
 
     /// Starts driving `route` for at most `duration` seconds (until the route is done if
     /// `None`), from the current state.
-    pub fn start_route(&self, route: &Route, duration: Option<f64>) -> Result<RouteRun, SimError> {
+    pub fn start_route(
+        &mut self,
+        route: &Route,
+        duration: Option<f64>,
+    ) -> Result<RouteRun, SimError> {
         let duration = duration.unwrap_or(f64::INFINITY);
         if duration.is_nan() || duration < 0.0 {
             return Err(SimError::InvalidParameter(format!(
@@ -320,6 +329,7 @@ impl Simulator {
             )));
         }
         let follower = WaypointFollower::new(route.waypoints(&self.world)?, self.config.follower)?;
+        self.halted = false;
         Ok(RouteRun {
             follower,
             end_time: self.time() + duration,

@@ -36,6 +36,24 @@ fn same_seed_same_frames() {
 }
 
 #[test]
+fn batch_size_does_not_change_a_finished_route() {
+    let world = Arc::new(World::builtin("turtlebot3_world").unwrap());
+    let mut all = Vec::new();
+    for batch in [1, 13, 10_000] {
+        let mut sim = Simulator::new(world.clone(), SimConfig::default()).unwrap();
+        let mut run = sim.start_route(&Route::Explore, None).unwrap();
+        let mut frames = Vec::new();
+        while !run.is_finished() {
+            frames.extend(sim.next_frames(&mut run, batch));
+        }
+        assert!(run.route_done());
+        all.push(frames);
+    }
+    assert_eq!(all[0], all[1]);
+    assert_eq!(all[0], all[2]);
+}
+
+#[test]
 fn different_seeds_different_noise() {
     let a = frames(1, 10.0);
     let b = frames(2, 10.0);
