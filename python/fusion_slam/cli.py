@@ -22,6 +22,7 @@ from fusion_slam.pipeline import (
     METHODS,
     InputError,
     PipelineResult,
+    Source,
     build_config,
     load_relations,
     open_source,
@@ -350,6 +351,11 @@ def _print_run(result: PipelineResult, out: Path) -> None:
     print(f"outputs in {out}")
 
 
+def _open_input(spec: str, args: argparse.Namespace) -> Source:
+    sim_seed = args.seed if args.sim_seed is None else args.sim_seed
+    return open_source(spec, sim_seed=sim_seed, duration=args.duration, route=args.route)
+
+
 def _write(
     result: PipelineResult, out: Path, *, figure: bool, files: Sequence[str] | None = None
 ) -> dict[str, Path]:
@@ -368,12 +374,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     note = _Notes(not _progress_wanted(args))
     note(f"simulating {DEMO_WORLD} ...")
     start = time.perf_counter()
-    source = open_source(
-        f"sim:{DEMO_WORLD}",
-        sim_seed=args.seed if args.sim_seed is None else args.sim_seed,
-        duration=args.duration,
-        route=args.route,
-    )
+    source = _open_input(f"sim:{DEMO_WORLD}", args)
     simulated = time.perf_counter() - start
     note(f"{source.description} (simulated in {simulated:.1f} s); mapping ...")
     kwargs = _pipeline_kwargs(args)
@@ -435,12 +436,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         )
     relations = load_relations(args.relations) if args.relations else None
     note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
-    source = open_source(
-        args.input,
-        sim_seed=args.seed if args.sim_seed is None else args.sim_seed,
-        duration=args.duration,
-        route=args.route,
-    )
+    source = _open_input(args.input, args)
     note(source.description)
     out = Path(args.out)
     results = []
