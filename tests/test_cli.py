@@ -194,6 +194,11 @@ def test_demo(capsys, demo_run):
     )
     assert code == 0, err
     assert f"{summary['ate']['translational_m']['rmse']:.4f}" in stdout
+    code, stdout, err = _run(
+        capsys, "eval", str(out / "trajectory.tum"), "--truth", str(out / "truth.tum"), "--align"
+    )
+    assert code == 0, err
+    assert "ATE (SE(2)-aligned) RMSE" in stdout
 
 
 def test_run_on_simulated_carmen_log(capsys, tmp_path):

@@ -173,9 +173,21 @@ def run_rows(result: PipelineResult) -> list[tuple[str, str]]:
             f"{result.method}, {result.config.particles} particles, seed {result.config.seed}",
         ),
         ("scans", f"{result.scans} ({result.processed_scans} processed)"),
+        ("filter", _filter_line(result.diagnostics.summary())),
         ("wall time", f"{result.wall_time_s:.2f} s ({per_scan} per processed scan)"),
         ("peak RSS", f"{result.peak_rss_mb:.0f} MB (maps {result.map_memory_mb:.1f} MB)"),
     ]
+
+
+def _filter_line(d: dict[str, float | int | None]) -> str:
+    parts = [f"{d['resamplings']} resamplings"]
+    if d["mean_n_eff"] is not None:
+        parts.append(f"mean N_e {d['mean_n_eff']:.1f} (min {d['min_n_eff']:.1f})")
+    if d["mean_sample_variance"] is not None:
+        parts.append(f"mean SV {d['mean_sample_variance']:.4f}")
+    if d["failed_matches"]:
+        parts.append(f"{d['failed_matches']} failed scan matches")
+    return ", ".join(parts)
 
 
 def result_table(result: PipelineResult) -> str:
