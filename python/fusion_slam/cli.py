@@ -300,6 +300,9 @@ def build_parser() -> argparse.ArgumentParser:
         "within 0.1 s (default: the trajectory's own log, or the trajectory itself for TUM)",
     )
     ev.add_argument("--json", metavar="FILE", help="also write the metrics as JSON")
+    ev.add_argument(
+        "-q", "--quiet", action="store_true", help="accepted for symmetry; eval prints no notes"
+    )
     _add_truth_options(ev)
     ev.set_defaults(handler=_cmd_eval)
     return parser
