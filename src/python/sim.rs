@@ -47,32 +47,41 @@ fn number(value: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
     )))
 }
 
+/// Sets named `f64` fields from a dict of numbers; `what` names the argument in errors.
+fn set_fields(d: &Bound<'_, PyDict>, what: &str, fields: &mut [(&str, &mut f64)]) -> PyResult<()> {
+    for (k, v) in d.iter() {
+        let key: String = k
+            .extract()
+            .map_err(|_| PyTypeError::new_err(format!("{what} keys must be strings")))?;
+        let Some((_, slot)) = fields.iter_mut().find(|(name, _)| *name == key) else {
+            let names: Vec<&str> = fields.iter().map(|(name, _)| *name).collect();
+            return Err(PyValueError::new_err(format!(
+                "unknown {what} key {key:?}; expected {}",
+                names.join(", ")
+            )));
+        };
+        **slot = number(&v, &format!("{what}[{key:?}]"))?;
+    }
+    Ok(())
+}
+
 /// `odom_noise`: a float scales the preset's every term; a dict sets terms by name.
 fn odometry_noise(value: Option<&Bound<'_, PyAny>>) -> PyResult<OdometryNoise> {
-    let preset = OdometryNoise::burger_default();
+    let mut noise = OdometryNoise::burger_default();
     let Some(value) = value else {
-        return Ok(preset);
+        return Ok(noise);
     };
     if let Ok(d) = value.cast::<PyDict>() {
-        let mut noise = preset;
-        for (k, v) in d.iter() {
-            let key: String = k
-                .extract()
-                .map_err(|_| PyTypeError::new_err("odom_noise keys must be strings"))?;
-            let slot = match key.as_str() {
-                "slip_std" => &mut noise.slip_std,
-                "left_radius_error" => &mut noise.left_radius_error,
-                "right_radius_error" => &mut noise.right_radius_error,
-                "separation_error" => &mut noise.separation_error,
-                other => {
-                    return Err(PyValueError::new_err(format!(
-                        "unknown odom_noise key {other:?}; expected slip_std, \
-                         left_radius_error, right_radius_error, separation_error"
-                    )))
-                }
-            };
-            *slot = number(&v, &format!("odom_noise[{key:?}]"))?;
-        }
+        set_fields(
+            d,
+            "odom_noise",
+            &mut [
+                ("slip_std", &mut noise.slip_std),
+                ("left_radius_error", &mut noise.left_radius_error),
+                ("right_radius_error", &mut noise.right_radius_error),
+                ("separation_error", &mut noise.separation_error),
+            ],
+        )?;
         noise.validate().map_err(sim_err)?;
         return Ok(noise);
     }
@@ -82,34 +91,25 @@ fn odometry_noise(value: Option<&Bound<'_, PyAny>>) -> PyResult<OdometryNoise> {
             "odom_noise must be >= 0 (a factor on the preset), got {factor}"
         )));
     }
-    Ok(preset.scaled(factor))
+    Ok(noise.scaled(factor))
 }
 
 fn follower_config(value: Option<&Bound<'_, PyDict>>) -> PyResult<FollowerConfig> {
     let mut c = FollowerConfig::default();
     if let Some(d) = value {
-        for (k, v) in d.iter() {
-            let key: String = k
-                .extract()
-                .map_err(|_| PyTypeError::new_err("controller keys must be strings"))?;
-            let slot = match key.as_str() {
-                "cruise_speed" => &mut c.cruise_speed,
-                "max_turn_rate" => &mut c.max_turn_rate,
-                "heading_gain" => &mut c.heading_gain,
-                "turn_in_place_above" => &mut c.turn_in_place_above,
-                "approach_gain" => &mut c.approach_gain,
-                "goal_tolerance" => &mut c.goal_tolerance,
-                "stall_timeout" => &mut c.stall_timeout,
-                other => {
-                    return Err(PyValueError::new_err(format!(
-                        "unknown controller key {other:?}; expected cruise_speed, \
-                         max_turn_rate, heading_gain, turn_in_place_above, approach_gain, \
-                         goal_tolerance, stall_timeout"
-                    )))
-                }
-            };
-            *slot = number(&v, &format!("controller[{key:?}]"))?;
-        }
+        set_fields(
+            d,
+            "controller",
+            &mut [
+                ("cruise_speed", &mut c.cruise_speed),
+                ("max_turn_rate", &mut c.max_turn_rate),
+                ("heading_gain", &mut c.heading_gain),
+                ("turn_in_place_above", &mut c.turn_in_place_above),
+                ("approach_gain", &mut c.approach_gain),
+                ("goal_tolerance", &mut c.goal_tolerance),
+                ("stall_timeout", &mut c.stall_timeout),
+            ],
+        )?;
     }
     c.validate()
         .map_err(|e| PyValueError::new_err(format!("controller: {e}")))?;

@@ -112,31 +112,28 @@ impl TrueGrid {
     }
 
     fn mark_surface(&mut self, surface: &Surface) {
-        match *surface {
-            Surface::Segment { a, b } => {
-                let lo = [a[0].min(b[0]), a[1].min(b[1])];
-                let hi = [a[0].max(b[0]), a[1].max(b[1])];
-                let (c0, c1, r0, r1) = self.cell_range(lo, hi);
-                for row in r0..=r1 {
-                    for col in c0..=c1 {
-                        let (blo, bhi) = self.cell_box(col, row);
-                        if segment_hits_box(a, b, blo, bhi) {
-                            self.data[row * self.width + col] = OCCUPIED;
-                        }
+        let (lo, hi) = match *surface {
+            Surface::Segment { a, b } => (
+                [a[0].min(b[0]), a[1].min(b[1])],
+                [a[0].max(b[0]), a[1].max(b[1])],
+            ),
+            Surface::Circle { center, radius } => (
+                [center[0] - radius, center[1] - radius],
+                [center[0] + radius, center[1] + radius],
+            ),
+        };
+        let (c0, c1, r0, r1) = self.cell_range(lo, hi);
+        for row in r0..=r1 {
+            for col in c0..=c1 {
+                let (blo, bhi) = self.cell_box(col, row);
+                let touches = match *surface {
+                    Surface::Segment { a, b } => segment_hits_box(a, b, blo, bhi),
+                    Surface::Circle { center, radius } => {
+                        circle_outline_hits_box(center, radius, blo, bhi)
                     }
-                }
-            }
-            Surface::Circle { center, radius } => {
-                let lo = [center[0] - radius, center[1] - radius];
-                let hi = [center[0] + radius, center[1] + radius];
-                let (c0, c1, r0, r1) = self.cell_range(lo, hi);
-                for row in r0..=r1 {
-                    for col in c0..=c1 {
-                        let (blo, bhi) = self.cell_box(col, row);
-                        if circle_outline_hits_box(center, radius, blo, bhi) {
-                            self.data[row * self.width + col] = OCCUPIED;
-                        }
-                    }
+                };
+                if touches {
+                    self.data[row * self.width + col] = OCCUPIED;
                 }
             }
         }
