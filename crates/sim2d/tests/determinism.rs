@@ -100,3 +100,23 @@ fn range_noise_has_the_configured_spread() {
     assert!(mean.abs() < 5e-4, "mean {mean}");
     assert!((std - 0.01).abs() < 5e-4, "std {std}");
 }
+
+#[test]
+fn scans_do_not_depend_on_the_thread_count() {
+    let world = Arc::new(World::builtin("office_loop").unwrap());
+    let mut sim = Simulator::new(world, SimConfig::default()).unwrap();
+    let mut run = sim.start_route(&Route::Explore, Some(30.0)).unwrap();
+    let states: Vec<_> = sim
+        .next_frames(&mut run, 200)
+        .into_iter()
+        .map(|f| f.state)
+        .collect();
+    let render_on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| sim.render(&states))
+    };
+    assert_eq!(render_on(1), render_on(2));
+}
