@@ -8,7 +8,8 @@
 //! - [`DiffDriveRobot`]: a TurtleBot3 Burger ([`RobotParams::burger`]), a kinematic rapier body
 //!   swept against the walls, so it never passes through them.
 //! - [`WheelOdometry`]: dead reckoning from noisy encoders ([`odometry`] documents the model).
-//! - [`LidarSpec`]: `lds01` and `utm30lx` presets, Gaussian range noise, `+inf` for no return.
+//! - [`LidarSpec`]: `lds01` and `utm30lx` presets, Gaussian range noise, `+inf` for no return;
+//!   a scan is one angular sweep over the surfaces in range ([`BeamFan`], [`fan`]).
 //! - [`WaypointFollower`] and [`Route`]: each built-in world's exploration route, or user
 //!   waypoints.
 //! - [`TrueGrid`] and [`World::distance_to_surface`]: ground truth for map accuracy.
