@@ -19,7 +19,7 @@ import os
 from collections.abc import Iterable, Iterator, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -130,7 +130,7 @@ class Simulator:
             if len(laser_offset) != 3:
                 raise ValueError("laser_offset must be (x, y, yaw)")
             laser_offset = tuple(_number("laser_offset", v) for v in laser_offset)  # type: ignore[assignment]
-        self._args = dict(
+        self._args: dict[str, Any] = dict(
             world=world_arg,
             robot=robot,
             lidar=lidar,
