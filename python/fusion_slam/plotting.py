@@ -12,7 +12,7 @@ import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -24,7 +24,7 @@ if TYPE_CHECKING:
 
 __all__ = ["MapPanel", "draw_map", "save_map_figure", "save_comparison_figure"]
 
-_STYLES: dict[str, dict[str, object]] = {
+_STYLES: dict[str, dict[str, Any]] = {
     "true": {"color": "tab:green", "linewidth": 1.4},
     "odometry": {"color": "0.45", "linestyle": "--", "linewidth": 0.9},
 }

@@ -149,15 +149,26 @@ def evaluate_trajectory(
             raise InputError(f"relations metric: {exc}") from None
     ate = rpe = None
     if truth is not None:
-        kwargs = {}
-        if truth_stamps is not None:
-            kwargs = {"estimate_stamps": stamps_arr, "reference_stamps": truth_stamps}
+        est_stamps = stamps_arr if truth_stamps is not None else None
         try:
-            ate = absolute_trajectory_error(poses_arr, truth, align=align, **kwargs)
+            ate = absolute_trajectory_error(
+                poses_arr,
+                truth,
+                align=align,
+                estimate_stamps=est_stamps,
+                reference_stamps=truth_stamps,
+            )
         except ValueError as exc:
             raise InputError(f"trajectory error: {exc}") from None
         try:
-            rpe = relative_pose_error(poses_arr, truth, delta=RPE_DELTA_M, unit="metres", **kwargs)
+            rpe = relative_pose_error(
+                poses_arr,
+                truth,
+                delta=RPE_DELTA_M,
+                unit="metres",
+                estimate_stamps=est_stamps,
+                reference_stamps=truth_stamps,
+            )
         except ValueError:
             rpe = None  # shorter than one segment
     return TrajectoryMetrics(
