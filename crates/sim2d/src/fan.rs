@@ -23,7 +23,9 @@ pub struct BeamFan {
 }
 
 impl BeamFan {
-    /// `count` beams, beam `k` at `angle_min + k * angle_increment` radians (laser frame).
+    /// `count` beams, beam `k` at `angle_min + k * angle_increment` radians (laser frame),
+    /// spanning at most one turn (`|angle_increment| · (count − 1) ≤ 2π`, as
+    /// [`crate::LidarSpec::validate`] checks).
     ///
     /// # Panics
     /// If `angle_increment` is zero or not finite.

@@ -90,6 +90,9 @@ impl LidarSpec {
         {
             return bad("angle_min and a non-zero angle_increment (radians) must be finite");
         }
+        if self.angle_increment.abs() * (self.count - 1) as f64 > std::f64::consts::TAU + 1e-9 {
+            return bad("the beams cover more than 360 degrees");
+        }
         if !(self.range_min >= 0.0 && self.range_max > self.range_min && self.range_max.is_finite())
         {
             return bad("need 0 <= range_min < range_max < inf (metres)");
@@ -168,5 +171,31 @@ impl LidarSpec {
         let mut ranges = vec![0.0; self.count];
         self.scan_into(world, robot, rng, &mut ranges);
         ranges
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_validate_and_bad_specs_do_not() {
+        for name in ["lds01", "utm30lx"] {
+            let spec = LidarSpec::preset(name).unwrap();
+            spec.validate().unwrap();
+            assert!(
+                (spec.angles()[spec.count - 1] - spec.angle_min).abs() <= std::f64::consts::TAU
+            );
+        }
+        assert!(LidarSpec::preset("kinect").is_err());
+        let mut two_turns = LidarSpec::lds01();
+        two_turns.count = 720;
+        assert!(two_turns.validate().is_err());
+        let mut still = LidarSpec::lds01();
+        still.angle_increment = 0.0;
+        assert!(still.validate().is_err());
+        let mut inverted = LidarSpec::lds01();
+        inverted.range_min = 4.0;
+        assert!(inverted.validate().is_err());
     }
 }
