@@ -8,6 +8,13 @@
 //! plus a small floor so a stationary robot still has some uncertainty. Backward motion is
 //! treated as a negative translation (not as two half turns).
 //!
+//! For a turn on the spot the direction of travel `rot1 = atan2(Δy, Δx)` of a few millimetres
+//! of translation is arbitrary (up to ±90°), and feeding it into the noise would give a quarter
+//! turn of heading noise to a robot that turned 10°. The mean motion always uses the exact
+//! decomposition; the noise uses `rot1`, `rot2` blended towards half the total turn each (what a
+//! differential drive does on an arc), with weight (trans / blend)², as the translation falls below
+//! [`NOISE_BLEND_TRANSLATION`].
+//!
 //! GMapping's `srr, srt, str, stt` are standard-deviation coefficients of the same four
 //! couplings (translation from translation, translation from rotation, rotation from
 //! translation, rotation from rotation), so α3 = srr², α4 = srt², α2 = str², α1 = stt².
@@ -36,6 +43,10 @@ pub struct OdometryMotionModel {
     pub min_std_theta: f64,
 }
 
+/// Below this translation (metres) the noise of `rot1`/`rot2` is driven by half the total turn
+/// instead of by the (ill-defined) direction of travel.
+pub const NOISE_BLEND_TRANSLATION: f64 = 0.05;
+
 /// `(rot1, trans, rot2)` of a relative motion; `trans` is negative for backward motion.
 pub fn decompose(u: &Pose2) -> (f64, f64, f64) {
     let mut trans = u.x.hypot(u.y);
@@ -50,8 +61,16 @@ pub fn decompose(u: &Pose2) -> (f64, f64, f64) {
     (rot1, trans, wrap_angle(u.theta - rot1))
 }
 
+/// The rotations that drive the noise (see the module notes).
+fn noise_rotations(rot1: f64, trans: f64, rot2: f64) -> (f64, f64) {
+    let w = (trans / NOISE_BLEND_TRANSLATION).powi(2).min(1.0);
+    let half = 0.5 * (rot1 + rot2);
+    (w * rot1 + (1.0 - w) * half, w * rot2 + (1.0 - w) * half)
+}
+
 impl OdometryMotionModel {
     fn variances(&self, rot1: f64, trans: f64, rot2: f64) -> (f64, f64, f64) {
+        let (rot1, rot2) = noise_rotations(rot1, trans, rot2);
         let t2 = trans * trans;
         let fxy = self.min_std_xy * self.min_std_xy;
         let ft = self.min_std_theta * self.min_std_theta;
@@ -152,6 +171,22 @@ mod tests {
         );
         let q = Pose2::new(1.0, 2.0, 0.5).compose(&Pose2::new(0.3, 0.1, 0.2));
         assert!(p.distance(&q) < 1e-12 && (p.theta - q.theta).abs() < 1e-12);
+    }
+
+    #[test]
+    fn turn_on_the_spot_gets_turn_sized_noise() {
+        // 0.3 rad turn with 3 mm of sideways slip: heading std must be about
+        // sqrt(2·α1·0.15²) ≈ 0.042 rad, not sqrt(α1·(π/2)²·2) ≈ 0.22 rad.
+        let m = model();
+        let mut rng = Rng::from_keys(8, &[]);
+        let u = Pose2::new(0.0, 0.003, 0.3);
+        let n = 20_000;
+        let var: f64 = (0..n)
+            .map(|_| (m.sample(&Pose2::IDENTITY, &u, &mut rng).theta - 0.3).powi(2))
+            .sum::<f64>()
+            / n as f64;
+        let expect = 2.0 * 0.04 * 0.15f64.powi(2);
+        assert!((var - expect).abs() < 0.15 * expect, "{var} vs {expect}");
     }
 
     #[test]
