@@ -5,6 +5,7 @@ from fusion_slam._core import __version__
 from fusion_slam.config import SlamConfig
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
+from fusion_slam.sim import Simulator
 from fusion_slam.slam import Diagnostics, FusionSlam, ParticleSet, Pose
 
 __all__ = [
@@ -15,5 +16,6 @@ __all__ = [
     "OccupancyGrid",
     "ParticleSet",
     "Pose",
+    "Simulator",
     "SlamConfig",
 ]
