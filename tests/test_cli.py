@@ -163,6 +163,9 @@ def test_run_on_ros_bag(capsys, tmp_path):
     assert summary["input_kind"] == "bag" and summary["scans"] == 10
     assert len(_tum_lines(tmp_path / "out" / "trajectory.tum")) == 10
     assert "no ground truth" in out
+    code, _, err = _run(capsys, "run", str(bag), "--scan-topic", "/nope", "--out", str(tmp_path))
+    _assert_one_line_error(code, err)
+    assert "LaserScan topic" in err
 
 
 # -- the simulator ---------------------------------------------------------------------------

@@ -194,6 +194,14 @@ def _add_advanced_options(p: argparse.ArgumentParser) -> None:
         type=_whole_number(0),
         help="simulator seed (sim: inputs; default: --seed)",
     )
+    g.add_argument(
+        "--scan-topic", metavar="TOPIC", help="a bag's LaserScan topic (default: the only one)"
+    )
+    g.add_argument(
+        "--odom-topic",
+        metavar="TOPIC",
+        help="a bag's Odometry topic (default: the only one, else odom -> base on /tf)",
+    )
     g.add_argument("--no-figure", action="store_true", help="do not draw the PNG figure(s)")
 
 
@@ -342,6 +350,8 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "duration": args.duration,
         "route": args.route,
         "sim_seed": args.sim_seed,
+        "scan_topic": args.scan_topic,
+        "odom_topic": args.odom_topic,
         "progress": _progress_wanted(args),
     }
 
@@ -356,7 +366,14 @@ def _print_run(result: PipelineResult, out: Path) -> None:
 
 def _open_input(spec: str, args: argparse.Namespace) -> Source:
     sim_seed = args.seed if args.sim_seed is None else args.sim_seed
-    return open_source(spec, sim_seed=sim_seed, duration=args.duration, route=args.route)
+    return open_source(
+        spec,
+        sim_seed=sim_seed,
+        duration=args.duration,
+        route=args.route,
+        scan_topic=args.scan_topic,
+        odom_topic=args.odom_topic,
+    )
 
 
 def _write(

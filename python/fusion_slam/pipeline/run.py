@@ -162,6 +162,8 @@ def run_pipeline(
     duration: float | None = None,
     route: str = "explore",
     sim_seed: int | None = None,
+    scan_topic: str | None = None,
+    odom_topic: str | None = None,
     progress: bool = False,
 ) -> PipelineResult:
     """Run SLAM over an input and score it against whatever ground truth it has.
@@ -182,6 +184,7 @@ def run_pipeline(
         duration: simulated seconds (``sim:`` only; ``None`` = the whole route).
         route: simulator route name (``sim:`` only).
         sim_seed: the simulator's seed (``None`` = ``seed``).
+        scan_topic, odom_topic: a bag's LaserScan and Odometry topics (``None``: the only one).
         progress: show a progress bar (tqdm, on stderr).
 
     Raises:
@@ -201,7 +204,12 @@ def run_pipeline(
         relations = load_relations(relations)
     if isinstance(source, str):
         source = open_source(
-            source, sim_seed=seed if sim_seed is None else sim_seed, duration=duration, route=route
+            source,
+            sim_seed=seed if sim_seed is None else sim_seed,
+            duration=duration,
+            route=route,
+            scan_topic=scan_topic,
+            odom_topic=odom_topic,
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part

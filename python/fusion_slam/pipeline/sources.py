@@ -123,11 +123,11 @@ def _open_carmen(path: Path, name: str) -> Source:
     )
 
 
-def _open_bag(path: Path, name: str) -> Source:
+def _open_bag(path: Path, name: str, scan_topic: str | None, odom_topic: str | None) -> Source:
     from fusion_slam.io.rosbag import read_bag
 
     try:
-        bag = read_bag(path)
+        bag = read_bag(path, scan_topic=scan_topic, odom_topic=odom_topic)
     except ImportError as exc:
         raise InputError(str(exc).splitlines()[0]) from None
     except (OSError, ValueError, KeyError) as exc:
@@ -201,6 +201,8 @@ def open_source(
     sim_seed: int = 0,
     duration: float | None = None,
     route: str = "explore",
+    scan_topic: str | None = None,
+    odom_topic: str | None = None,
 ) -> Source:
     """Read or simulate an input (see the module docs).
 
@@ -209,6 +211,8 @@ def open_source(
         sim_seed: the simulator's seed (noise of ranges and odometry).
         duration: simulated seconds (``None``: until the route is done); simulator only.
         route: the simulator's route name; simulator only.
+        scan_topic, odom_topic: the LaserScan and Odometry topics of a bag (``None``: the only
+            one there is); bags only.
 
     Raises:
         InputError: missing file, unreadable or wrong format, unknown world, no scans.
@@ -221,5 +225,5 @@ def open_source(
     if not path.exists():
         raise InputError(f"input not found: {spec}")
     if path.is_dir() or path.suffix.lower() in BAG_SUFFIXES:
-        return _open_bag(path, spec)
+        return _open_bag(path, spec, scan_topic, odom_topic)
     return _open_carmen(path, spec)
