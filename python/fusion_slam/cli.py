@@ -205,6 +205,17 @@ def _add_advanced_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--no-figure", action="store_true", help="do not draw the PNG figure(s)")
 
 
+def _add_run_options(
+    p: argparse.ArgumentParser, *, particles_default: int | None, truth_options: bool
+) -> None:
+    """The options of the commands that run filters (demo, run, compare)."""
+    _add_filter_options(p, particles_default=particles_default)
+    if truth_options:
+        _add_truth_options(p)
+    _add_output_options(p, ".")
+    _add_advanced_options(p)
+
+
 _INPUT_HELP = (
     "a CARMEN log (.clf, .clf.gz, .clf.bz2), a ROS bag (.bag file or ROS 2 directory; needs "
     "the 'bags' extra) or sim:WORLD (the simulator, with ground truth)"
@@ -240,9 +251,7 @@ def build_parser() -> argparse.ArgumentParser:
         "trajectories), trajectory.tum, truth.tum and summary.json; prints the trajectory "
         "error against ground truth (and raw odometry's) and the compute time.",
     )
-    _add_filter_options(demo, particles_default=DEMO_PARTICLES)
-    _add_output_options(demo, ".")
-    _add_advanced_options(demo)
+    _add_run_options(demo, particles_default=DEMO_PARTICLES, truth_options=False)
     demo.set_defaults(handler=_cmd_demo)
 
     run = commands.add_parser(
@@ -263,10 +272,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="filter (default: the config file's, else fusion); 'improved' is fusion with "
         "the fused weight and resampling off (Grisetti et al. 2007)",
     )
-    _add_filter_options(run, particles_default=None)
-    _add_truth_options(run)
-    _add_output_options(run, ".")
-    _add_advanced_options(run)
+    _add_run_options(run, particles_default=None, truth_options=True)
     run.set_defaults(handler=_cmd_run)
 
     compare = commands.add_parser(
@@ -284,10 +290,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="LIST",
         help=f"comma-separated methods from {', '.join(METHODS)} (default: rbpf,gmapping,fusion)",
     )
-    _add_filter_options(compare, particles_default=None)
-    _add_truth_options(compare)
-    _add_output_options(compare, ".")
-    _add_advanced_options(compare)
+    _add_run_options(compare, particles_default=None, truth_options=True)
     compare.set_defaults(handler=_cmd_compare)
 
     ev = commands.add_parser(
