@@ -169,7 +169,7 @@ def _add_truth_options(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_advanced_options(p: argparse.ArgumentParser) -> None:
+def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> None:
     g = p.add_argument_group("advanced")
     g.add_argument(
         "--set",
@@ -194,26 +194,27 @@ def _add_advanced_options(p: argparse.ArgumentParser) -> None:
         type=_whole_number(0),
         help="simulator seed (sim: inputs; default: --seed)",
     )
-    g.add_argument(
-        "--scan-topic", metavar="TOPIC", help="a bag's LaserScan topic (default: the only one)"
-    )
-    g.add_argument(
-        "--odom-topic",
-        metavar="TOPIC",
-        help="a bag's Odometry topic (default: the only one, else odom -> base on /tf)",
-    )
+    if bag_options:
+        g.add_argument(
+            "--scan-topic", metavar="TOPIC", help="a bag's LaserScan topic (default: the only one)"
+        )
+        g.add_argument(
+            "--odom-topic",
+            metavar="TOPIC",
+            help="a bag's Odometry topic (default: the only one, else odom -> base on /tf)",
+        )
     g.add_argument("--no-figure", action="store_true", help="do not draw the PNG figure(s)")
 
 
 def _add_run_options(
-    p: argparse.ArgumentParser, *, particles_default: int | None, truth_options: bool
+    p: argparse.ArgumentParser, *, particles_default: int | None, takes_input: bool
 ) -> None:
-    """The options of the commands that run filters (demo, run, compare)."""
+    """The options of the commands that run filters (demo; run and compare take an INPUT)."""
     _add_filter_options(p, particles_default=particles_default)
-    if truth_options:
+    if takes_input:
         _add_truth_options(p)
     _add_output_options(p, ".")
-    _add_advanced_options(p)
+    _add_advanced_options(p, bag_options=takes_input)
 
 
 _INPUT_HELP = (
@@ -251,7 +252,7 @@ def build_parser() -> argparse.ArgumentParser:
         "trajectories), trajectory.tum, truth.tum and summary.json; prints the trajectory "
         "error against ground truth (and raw odometry's) and the compute time.",
     )
-    _add_run_options(demo, particles_default=DEMO_PARTICLES, truth_options=False)
+    _add_run_options(demo, particles_default=DEMO_PARTICLES, takes_input=False)
     demo.set_defaults(handler=_cmd_demo)
 
     run = commands.add_parser(
@@ -272,7 +273,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="filter (default: the config file's, else fusion); 'improved' is fusion with "
         "the fused weight and resampling off (Grisetti et al. 2007)",
     )
-    _add_run_options(run, particles_default=None, truth_options=True)
+    _add_run_options(run, particles_default=None, takes_input=True)
     run.set_defaults(handler=_cmd_run)
 
     compare = commands.add_parser(
@@ -290,7 +291,7 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="LIST",
         help=f"comma-separated methods from {', '.join(METHODS)} (default: rbpf,gmapping,fusion)",
     )
-    _add_run_options(compare, particles_default=None, truth_options=True)
+    _add_run_options(compare, particles_default=None, takes_input=True)
     compare.set_defaults(handler=_cmd_compare)
 
     ev = commands.add_parser(
@@ -353,8 +354,8 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "duration": args.duration,
         "route": args.route,
         "sim_seed": args.sim_seed,
-        "scan_topic": args.scan_topic,
-        "odom_topic": args.odom_topic,
+        "scan_topic": getattr(args, "scan_topic", None),
+        "odom_topic": getattr(args, "odom_topic", None),
         "progress": _progress_wanted(args),
     }
 
@@ -374,8 +375,8 @@ def _open_input(spec: str, args: argparse.Namespace) -> Source:
         sim_seed=sim_seed,
         duration=args.duration,
         route=args.route,
-        scan_topic=args.scan_topic,
-        odom_topic=args.odom_topic,
+        scan_topic=getattr(args, "scan_topic", None),
+        odom_topic=getattr(args, "odom_topic", None),
     )
 
 
