@@ -93,6 +93,8 @@ pub struct SlamFilter {
     /// Odometry pose and stamp at the last processed step.
     last_processed: Option<(Pose2, f64, usize)>,
     processed_count: u64,
+    /// Odometry path length (m) and summed |rotation| (rad) since the last processed scan.
+    travel_since_update: (f64, f64),
     diagnostics: StepDiagnostics,
 }
 
@@ -191,6 +193,7 @@ impl SlamFilter {
             initial_pose,
             last_processed: None,
             processed_count: 0,
+            travel_since_update: (0.0, 0.0),
             diagnostics: StepDiagnostics::default(),
         })
     }
@@ -304,13 +307,15 @@ impl SlamFilter {
         Ok(())
     }
 
-    fn should_process(&self, odom: &Pose2, stamp: f64) -> bool {
-        let Some((last_odom, last_stamp, _)) = self.last_processed else {
+    /// The update gate. `travel` is the path length (metres) and the summed absolute rotation
+    /// (radians) of the odometry since the last processed scan, as GMapping counts them, so a
+    /// robot that drives away and back still gets its scans processed.
+    fn should_process(&self, travel: (f64, f64), stamp: f64) -> bool {
+        let Some((_, last_stamp, _)) = self.last_processed else {
             return true;
         };
-        let u = last_odom.relative(odom);
-        u.x.hypot(u.y) >= self.config.linear_update
-            || u.theta.abs() >= self.config.angular_update
+        travel.0 >= self.config.linear_update
+            || travel.1 >= self.config.angular_update
             || (self.config.temporal_update >= 0.0
                 && stamp - last_stamp >= self.config.temporal_update)
     }
@@ -320,7 +325,18 @@ impl SlamFilter {
         self.validate_step(ranges.len(), &odom, stamp)?;
         let started = Instant::now();
         let index = self.steps.len();
-        let process = self.should_process(&odom, stamp);
+        let travel = match self.steps.last() {
+            Some(prev) => {
+                let d = prev.odom.relative(&odom);
+                (
+                    self.travel_since_update.0 + d.x.hypot(d.y),
+                    self.travel_since_update.1 + d.theta.abs(),
+                )
+            }
+            None => (0.0, 0.0),
+        };
+        let process = self.should_process(travel, stamp);
+        self.travel_since_update = if process { (0.0, 0.0) } else { travel };
         let anchor = if process {
             index
         } else {

@@ -21,7 +21,8 @@
 //!
 //! The density used by the fused proposal is the first-order (linearised) Gaussian of this
 //! model around the predicted pose, in the predicted pose's frame (along-track, cross-track,
-//! heading). It stays well defined for pure rotations, where `rot1` of a nearby pose is not.
+//! heading). It stays well defined for pure rotations, where `rot1` of a nearby pose is not, and
+//! gives the translation noise from rotation (α4) to both position axes.
 
 use crate::pose::{wrap_angle, Pose2};
 use crate::rng::Rng;
@@ -99,7 +100,12 @@ impl OdometryMotionModel {
         let (v1, vt, v2) = self.variances(rot1, trans, rot2);
         // Heading error: rot1 + rot2 noise. Cross-track: trans·(rot1 noise). Along: trans noise.
         let var_along = vt;
-        let var_cross = trans * trans * v1 + self.min_std_xy * self.min_std_xy;
+        // Translation noise from rotation goes cross-track too: on a turn on the spot the
+        // exact model puts it along an arbitrary direction of travel.
+        let (n1, n2) = noise_rotations(rot1, trans, rot2);
+        let var_cross = trans * trans * v1
+            + self.alpha4 * (n1 * n1 + n2 * n2)
+            + self.min_std_xy * self.min_std_xy;
         let var_theta = v1 + v2;
         (prev.compose(u), [var_along, var_cross, var_theta])
     }
