@@ -7,7 +7,13 @@
 All readers produce :class:`~fusion_slam.io.records.LaserScanRecord`.
 """
 
-from fusion_slam.io.carmen import CarmenLog, iter_carmen_scans, read_carmen, write_carmen_corrected
+from fusion_slam.io.carmen import (
+    CarmenLog,
+    iter_carmen_scans,
+    monotone_stamps,
+    read_carmen,
+    write_carmen_corrected,
+)
 from fusion_slam.io.records import LaserScanRecord
 from fusion_slam.io.tum import read_tum, write_tum
 
@@ -15,6 +21,7 @@ __all__ = [
     "CarmenLog",
     "LaserScanRecord",
     "iter_carmen_scans",
+    "monotone_stamps",
     "read_carmen",
     "read_tum",
     "write_carmen_corrected",
