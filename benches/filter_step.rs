@@ -60,7 +60,11 @@ fn drive(office: &Office, n: usize) -> Vec<(Vec<f64>, Pose2)> {
     let mut out = Vec::new();
     for i in 0..n {
         let x = 1.0 + 0.25 * i as f64;
-        let truth = Pose2::new(x, 6.0 + 0.3 * (i as f64 * 0.3).sin(), 0.1 * (i as f64 * 0.2).sin());
+        let truth = Pose2::new(
+            x,
+            6.0 + 0.3 * (i as f64 * 0.3).sin(),
+            0.1 * (i as f64 * 0.2).sin(),
+        );
         let ranges = (0..l.count())
             .map(|k| {
                 let a = truth.theta + l.angle_min + k as f64 * l.angle_increment;

@@ -115,7 +115,7 @@ impl PreparedScan {
             if laser.is_return(r) {
                 if r <= max_usable_range {
                     scan.hit_points.push([r * c, r * s]);
-                    if used % (beam_skip + 1) == 0 {
+                    if used.is_multiple_of(beam_skip + 1) {
                         scan.likelihood_beams.push([r * c, r * s, c, s]);
                     }
                     used += 1;

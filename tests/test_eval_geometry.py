@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from fusion_slam.eval._geometry import (
     compose,
     interpolate_poses,

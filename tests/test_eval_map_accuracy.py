@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+
 from fusion_slam.eval._distance import distance_transform
 from fusion_slam.eval.map_accuracy import map_accuracy
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fusion_slam.eval._geometry import compose, relative
 from fusion_slam.eval.relations import Relations, evaluate_relations, read_relations
 from fusion_slam.io.carmen import CarmenLog, read_carmen, write_carmen_corrected

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from fusion_slam.eval._geometry import compose, wrap_angle
 from fusion_slam.eval.trajectory import (
     absolute_trajectory_error,

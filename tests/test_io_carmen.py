@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fusion_slam.io.carmen import (
     FLASER_RANGE_MAX,
     flaser_laser_spec,

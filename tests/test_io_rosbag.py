@@ -11,10 +11,11 @@ import pytest
 
 pytest.importorskip("rosbags", reason="rosbags not installed: pip install fusion-slam[bags]")
 
-from fusion_slam.io.rosbag import read_bag  # noqa: E402
 from rosbags.rosbag1 import Writer as Writer1  # noqa: E402
 from rosbags.rosbag2 import Writer as Writer2  # noqa: E402
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
+
+from fusion_slam.io.rosbag import read_bag  # noqa: E402
 
 SCAN = "sensor_msgs/msg/LaserScan"
 ODOM = "nav_msgs/msg/Odometry"

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from fusion_slam.io.tum import read_tum, write_tum
 
 
