@@ -1,0 +1,41 @@
+"""The README's Python examples run as written (on a short excerpt of the intel log)."""
+
+from __future__ import annotations
+
+import bz2
+import re
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+INTEL = ROOT.parent / "shared" / "data" / "radish" / "intel.clf.bz2"
+
+
+def _python_blocks() -> list[str]:
+    return re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+
+
+def test_readme_has_both_examples():
+    blocks = _python_blocks()
+    assert len(blocks) == 2
+    assert "read_carmen" in blocks[0] and "Simulator" in blocks[1]
+
+
+def test_readme_log_example(tmp_path, monkeypatch):
+    assert INTEL.exists(), f"shared data missing: {INTEL}"
+    excerpt = tmp_path / "intel_excerpt.clf"
+    with bz2.open(INTEL, "rt") as f:
+        lines = [next(f) for _ in range(4000)]
+    excerpt.write_text("".join(lines))
+    code = _python_blocks()[0].replace("../shared/data/radish/intel.clf.bz2", str(excerpt))
+    monkeypatch.chdir(tmp_path)
+    scope: dict[str, object] = {}
+    exec(compile(code, "README.md", "exec"), scope)
+    assert (tmp_path / "intel_map.pgm").exists() and (tmp_path / "intel_map.yaml").exists()
+    traj = scope["traj"]
+    assert traj.shape[1] == 4 and traj.shape[0] == len(scope["log"].scans)  # type: ignore[union-attr,attr-defined]
+
+
+def test_readme_simulator_example():
+    scope: dict[str, object] = {}
+    exec(compile(_python_blocks()[1], "README.md", "exec"), scope)
+    assert scope["slam"].processed_scans > 10  # type: ignore[attr-defined]
