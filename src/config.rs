@@ -71,13 +71,13 @@ pub struct SlamConfig {
     /// A match scoring at or below this fails [minimumScore].
     pub min_score: f64,
 
-    /// Odometry model α1 (rotation from rotation), rad²/rad² [stt²].
+    /// Odometry model α1 (rotation from rotation), rad²/rad² [(stt/2)²].
     pub alpha1: f64,
-    /// α2 (rotation from translation), rad²/m² [str²].
+    /// α2 (rotation from translation), rad²/m² [(str/2)²].
     pub alpha2: f64,
-    /// α3 (translation from translation), m²/m² [srr²].
+    /// α3 (translation from translation), m²/m² [(srr/2)²].
     pub alpha3: f64,
-    /// α4 (translation from rotation), m²/rad² [srt²].
+    /// α4 (translation from rotation), m²/rad² [(srt/2)²].
     pub alpha4: f64,
     /// Motion noise floor, metres (standard deviation).
     pub motion_min_std_xy: f64,
@@ -134,10 +134,10 @@ impl Default for SlamConfig {
             angular_step: 0.05,
             iterations: 5,
             min_score: 0.0,
-            alpha1: 0.04,
-            alpha2: 0.01,
-            alpha3: 0.01,
-            alpha4: 0.04,
+            alpha1: 0.01,
+            alpha2: 0.0025,
+            alpha3: 0.0025,
+            alpha4: 0.01,
             motion_min_std_xy: 0.005,
             motion_min_std_theta: 0.005,
             linear_update: 1.0,

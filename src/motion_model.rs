@@ -17,7 +17,9 @@
 //!
 //! GMapping's `srr, srt, str, stt` are standard-deviation coefficients of the same four
 //! couplings (translation from translation, translation from rotation, rotation from
-//! translation, rotation from rotation), so α3 = srr², α4 = srt², α2 = str², α1 = stt².
+//! translation, rotation from rotation). GMapping draws at every odometry reading, this model
+//! once per update interval, so the Python `SlamConfig.from_gmapping` maps α3 = (srr/2)²,
+//! α4 = (srt/2)², α2 = (str/2)², α1 = (stt/2)².
 //!
 //! The density used by the fused proposal is the first-order (linearised) Gaussian of this
 //! model around the predicted pose, in the predicted pose's frame (along-track, cross-track,

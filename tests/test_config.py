@@ -66,8 +66,9 @@ def test_from_gmapping_maps_values():
     assert c.method == "gmapping"
     assert (c.particles, c.resolution, c.max_usable_range, c.score_sigma) == (50, 0.1, 5.5, 0.06)
     assert c.kernel_size == 2 and c.beam_skip == 1 and c.min_score == 50
-    assert c.alpha3 == pytest.approx(0.04) and c.alpha4 == pytest.approx(0.09)
-    assert c.alpha2 == pytest.approx(0.01) and c.alpha1 == pytest.approx(0.16)
+    # (s / 2)²: see SlamConfig.from_gmapping
+    assert c.alpha3 == pytest.approx(0.01) and c.alpha4 == pytest.approx(0.0225)
+    assert c.alpha2 == pytest.approx(0.0025) and c.alpha1 == pytest.approx(0.04)
     assert (c.linear_update, c.angular_update, c.temporal_update) == (0.5, 0.25, 3.0)
     assert c.occ_threshold == 0.3 and c.sample_range_xy == 0.02
 

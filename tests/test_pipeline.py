@@ -109,7 +109,7 @@ def test_build_config_precedence(tmp_path):
     gm.write_text("particles: 12\nlinearUpdate: 0.4\nsrr: 0.2\n")
     config = build_config(config_file=gm)
     # slam_gmapping names set parameters, not the method: fusion unless asked otherwise.
-    assert config == SlamConfig(method="fusion", particles=12, linear_update=0.4, alpha3=0.2**2)
+    assert config == SlamConfig(method="fusion", particles=12, linear_update=0.4, alpha3=0.1**2)
     config = build_config(config_file=gm, method="rbpf", particles=3, seed=5)
     assert (config.method, config.particles, config.seed, config.linear_update) == (
         "rbpf",

@@ -72,14 +72,14 @@ class SlamConfig:
     min_score: float = 0.0
     """A scan match scoring at or below this fails; the motion sample is kept [minimumScore]."""
 
-    alpha1: float = 0.04
-    """Odometry model: rotation noise from rotation, rad²/rad² [stt²]."""
-    alpha2: float = 0.01
-    """Odometry model: rotation noise from translation, rad²/m² [str²]."""
-    alpha3: float = 0.01
-    """Odometry model: translation noise from translation, m²/m² [srr²]."""
-    alpha4: float = 0.04
-    """Odometry model: translation noise from rotation, m²/rad² [srt²]."""
+    alpha1: float = 0.01
+    """Odometry model: rotation noise from rotation, rad²/rad² [(stt/2)²]."""
+    alpha2: float = 0.0025
+    """Odometry model: rotation noise from translation, rad²/m² [(str/2)²]."""
+    alpha3: float = 0.0025
+    """Odometry model: translation noise from translation, m²/m² [(srr/2)²]."""
+    alpha4: float = 0.01
+    """Odometry model: translation noise from rotation, m²/rad² [(srt/2)²]."""
     motion_min_std_xy: float = 0.005
     """Odometry model: standard-deviation floor on translation, metres (> 0)."""
     motion_min_std_theta: float = 0.005
@@ -209,8 +209,12 @@ class SlamConfig:
         ``method`` defaults to ``"gmapping"``; ``overrides`` are SlamConfig field names.
 
         The odometry noise parameters ``srr, srt, str, stt`` are standard-deviation
-        coefficients; the Thrun et al. model takes variance coefficients, so
-        ``alpha3 = srr²``, ``alpha4 = srt²``, ``alpha2 = str²``, ``alpha1 = stt²``.
+        coefficients; the Thrun et al. model takes variance coefficients. GMapping draws its
+        motion noise at every odometry reading, so over one update interval of many readings
+        the spread is several times smaller than one draw with the same coefficients over the
+        whole interval, which is what this filter does. The mapping therefore halves them:
+        ``alpha3 = (srr/2)²``, ``alpha4 = (srt/2)²``, ``alpha2 = (str/2)²``,
+        ``alpha1 = (stt/2)²`` (docs/ALGORITHM_NOTES.md; measured on the intel and aces logs).
         """
         values: dict[str, Any] = {"method": "gmapping"}
         ignored = []
@@ -232,7 +236,7 @@ class SlamConfig:
                         f"slam_gmapping parameter {name} must be an integer, got {value}"
                     )
                 value = int(value)
-            values[target] = float(value) ** 2 if squared else value
+            values[target] = (0.5 * float(value)) ** 2 if squared else value
         if ignored:
             warnings.warn(
                 f"slam_gmapping parameters without an equivalent were ignored: {sorted(ignored)}",
@@ -270,7 +274,7 @@ GMAPPING_PARAMETERS: dict[str, tuple[str, bool]] = {
     "lasamplestep": ("sample_step_theta", False),
     "occ_thresh": ("occ_threshold", False),
 }
-"""slam_gmapping name → (SlamConfig field, whether the value is squared)."""
+"""slam_gmapping name → (SlamConfig field, whether the value maps to (value/2)²)."""
 
 GMAPPING_NO_EQUIVALENT: frozenset[str] = frozenset(
     {
