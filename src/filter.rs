@@ -14,7 +14,7 @@ use crate::config::{Method, SlamConfig};
 use crate::error::SlamError;
 use crate::grid::OccupancyGrid;
 use crate::laser::{LaserGeometry, PreparedScan};
-use crate::likelihood::{BeamModel, BeamModelParams};
+use crate::likelihood::{BeamEvaluation, BeamModel, BeamModelParams};
 use crate::motion_model::OdometryMotionModel;
 use crate::pose::Pose2;
 use crate::proposal::{fuse_samples, SampleGrid};
@@ -75,6 +75,20 @@ struct ProposalOutcome {
     matched: usize,
     failed: bool,
     proposal_n_eff: f64,
+}
+
+impl ProposalOutcome {
+    /// The particle takes `pose`, weighted by the likelihood `ev` there (tempered by `gain`).
+    fn at(pose: Pose2, ev: &BeamEvaluation, gain: f64) -> Self {
+        Self {
+            pose,
+            log_weight_increment: gain * ev.log_likelihood,
+            score: ev.score,
+            matched: ev.matched,
+            failed: false,
+            proposal_n_eff: 0.0,
+        }
+    }
 }
 
 /// The SLAM filter.
@@ -402,14 +416,7 @@ impl SlamFilter {
         let predicted = self.motion.sample(&particle.pose, u, rng);
         if self.config.method == Method::Rbpf {
             let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &predicted);
-            return ProposalOutcome {
-                pose: predicted,
-                log_weight_increment: gain * ev.log_likelihood,
-                score: ev.score,
-                matched: ev.matched,
-                failed: false,
-                proposal_n_eff: 0.0,
-            };
+            return ProposalOutcome::at(predicted, &ev, gain);
         }
         let m = match_scan(
             &self.model,
@@ -422,23 +429,13 @@ impl SlamFilter {
         if !m.converged {
             let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &predicted);
             return ProposalOutcome {
-                pose: predicted,
-                log_weight_increment: gain * ev.log_likelihood,
                 score: m.evaluation.score,
-                matched: ev.matched,
                 failed: true,
-                proposal_n_eff: 0.0,
+                ..ProposalOutcome::at(predicted, &ev, gain)
             };
         }
         if self.config.method == Method::Gmapping {
-            return ProposalOutcome {
-                pose: m.pose,
-                log_weight_increment: gain * m.evaluation.log_likelihood,
-                score: m.evaluation.score,
-                matched: m.evaluation.matched,
-                failed: false,
-                proposal_n_eff: 0.0,
-            };
+            return ProposalOutcome::at(m.pose, &m.evaluation, gain);
         }
         // Fusion: K poses around the matched pose, τ_j = p(z|m,x_j)·p(x_j|x_{t-1},u).
         let poses: Vec<Pose2> = self.samples.poses_around(&m.pose).collect();
@@ -450,14 +447,7 @@ impl SlamFilter {
             })
             .collect();
         let Some(g) = fuse_samples(&m.pose, &poses, &log_tau) else {
-            return ProposalOutcome {
-                pose: m.pose,
-                log_weight_increment: gain * m.evaluation.log_likelihood,
-                score: m.evaluation.score,
-                matched: m.evaluation.matched,
-                failed: false,
-                proposal_n_eff: 0.0,
-            };
+            return ProposalOutcome::at(m.pose, &m.evaluation, gain);
         };
         let pose = if self.config.fused_proposal {
             let reg = [1e-8, 1e-8, 1e-8];
@@ -471,12 +461,9 @@ impl SlamFilter {
             g.log_eta
         };
         ProposalOutcome {
-            pose,
             log_weight_increment: gain * log_w,
-            score: m.evaluation.score,
-            matched: m.evaluation.matched,
-            failed: false,
             proposal_n_eff: g.sample_n_eff(),
+            ..ProposalOutcome::at(pose, &m.evaluation, gain)
         }
     }
 
