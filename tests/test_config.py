@@ -74,7 +74,7 @@ def test_from_gmapping_maps_values():
 
 
 def test_from_gmapping_defaults_equal_gmapping_defaults():
-    # slam_gmapping's documented defaults give SlamConfig's own defaults.
+    # slam_gmapping's documented defaults give SlamConfig's own defaults...
     defaults = {
         "particles": 30,
         "delta": 0.05,
@@ -105,7 +105,10 @@ def test_from_gmapping_defaults_equal_gmapping_defaults():
     d = SlamConfig()
     for f in ("alpha1", "alpha2", "alpha3", "alpha4"):
         assert getattr(c, f) == pytest.approx(getattr(d, f))
-    assert c.replace(alpha1=d.alpha1, alpha2=d.alpha2, alpha3=d.alpha3, alpha4=d.alpha4) == d
+    # ... except the update gate, which processes twice as many scans by default.
+    assert (c.linear_update, c.angular_update) == (1.0, 0.5)
+    same_alphas = {f: getattr(d, f) for f in ("alpha1", "alpha2", "alpha3", "alpha4")}
+    assert c.replace(linear_update=0.5, angular_update=0.25, **same_alphas) == d
 
 
 def test_from_gmapping_rejects_unknown_and_warns_on_ros_only():

@@ -20,7 +20,10 @@ _RESAMPLERS = ("systematic", "residual", "multinomial")
 
 @dataclass(frozen=True)
 class SlamConfig:
-    """Every parameter of the filter, with GMapping's defaults where GMapping has one.
+    """Every parameter of the filter, with GMapping's defaults where GMapping has one, except
+    the update gate (``linear_update`` 0.5 m, ``angular_update`` 0.25 rad: twice as many
+    processed scans as slam_gmapping's 1.0 m / 0.5 rad, which lowers the relation error on the
+    intel and aces logs by about a fifth; docs/BENCHMARKS.md).
 
     The bracketed name in each description is the slam_gmapping parameter it corresponds to.
     All lengths are metres, angles radians, times seconds.
@@ -85,10 +88,11 @@ class SlamConfig:
     motion_min_std_theta: float = 0.005
     """Odometry model: standard-deviation floor on rotation, radians (> 0)."""
 
-    linear_update: float = 1.0
-    """Process a scan once the robot travelled this many metres [linearUpdate]."""
-    angular_update: float = 0.5
-    """... or turned this many radians [angularUpdate]."""
+    linear_update: float = 0.5
+    """Process a scan once the robot travelled this many metres [linearUpdate; slam_gmapping's
+    default is 1.0, TurtleBot's gmapping launch files use 0.5]."""
+    angular_update: float = 0.25
+    """... or turned this many radians [angularUpdate; slam_gmapping's default is 0.5]."""
     temporal_update: float = -1.0
     """... or this many seconds passed; negative = never [temporalUpdate]."""
 
