@@ -11,18 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _shared_data import radish_file
 from fusion_slam.eval._geometry import compose, relative
 from fusion_slam.eval.relations import Relations, evaluate_relations, read_relations
 from fusion_slam.io.carmen import CarmenLog, read_carmen, write_carmen_corrected
-
-RADISH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "radish"
-
-
-def radish_file(name: str) -> Path:
-    path = RADISH / name
-    if not path.is_file():
-        pytest.fail(f"test data {path} is missing: the shared/ folder must sit beside the clone")
-    return path
 
 
 @pytest.fixture(scope="module")

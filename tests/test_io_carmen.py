@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _shared_data import radish_file
 from fusion_slam.io.carmen import (
     FLASER_RANGE_MAX,
     flaser_laser_spec,
@@ -19,15 +20,6 @@ from fusion_slam.io.carmen import (
     write_carmen_corrected,
 )
 from fusion_slam.io.records import LaserScanRecord
-
-RADISH = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "radish"
-
-
-def radish_file(name: str) -> Path:
-    path = RADISH / name
-    if not path.is_file():
-        pytest.fail(f"test data {path} is missing: the shared/ folder must sit beside the clone")
-    return path
 
 
 def excerpt(name: str, lines: int, tmp_path: Path) -> Path:

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
+from _shared_data import RADISH
 from fusion_slam import SlamConfig
 from fusion_slam.eval import evaluate_relations, read_relations
 from fusion_slam.io import read_carmen, read_tum
@@ -24,7 +25,7 @@ from fusion_slam.pipeline import (
 )
 from fusion_slam.pipeline.metrics import relations_within
 
-DATA = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "radish"
+DATA = RADISH
 INTEL = DATA / "intel.clf.bz2"
 INTEL_RELATIONS = DATA / "intel.relations"
 EXCERPT_SCANS = 500

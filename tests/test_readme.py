@@ -6,8 +6,10 @@ import bz2
 import re
 from pathlib import Path
 
+from _shared_data import RADISH
+
 ROOT = Path(__file__).resolve().parents[1]
-INTEL = ROOT.parent / "shared" / "data" / "radish" / "intel.clf.bz2"
+INTEL = RADISH / "intel.clf.bz2"
 
 
 def _python_blocks() -> list[str]:
