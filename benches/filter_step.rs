@@ -6,56 +6,15 @@
 use std::f64::consts::PI;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use fusion_slam::synthetic::Room;
 use fusion_slam::{LaserGeometry, Method, Pose2, SlamConfig, SlamFilter};
-
-struct Office {
-    segments: Vec<[f64; 4]>,
-}
-
-impl Office {
-    fn new() -> Self {
-        let mut segments = Vec::new();
-        let mut rect = |x0: f64, y0: f64, x1: f64, y1: f64| {
-            let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
-            for i in 0..4 {
-                let (a, b) = (p[i], p[(i + 1) % 4]);
-                segments.push([a.0, a.1, b.0, b.1]);
-            }
-        };
-        rect(0.013, 0.021, 20.013, 12.021);
-        for i in 0..6 {
-            let x = 2.0 + 3.0 * i as f64;
-            rect(x, 3.0, x + 0.7, 3.5);
-            rect(x + 1.0, 8.0, x + 1.4, 9.1);
-        }
-        Self { segments }
-    }
-
-    fn cast(&self, ox: f64, oy: f64, dx: f64, dy: f64) -> f64 {
-        let mut best = f64::INFINITY;
-        for s in &self.segments {
-            let (ex, ey) = (s[2] - s[0], s[3] - s[1]);
-            let den = dx * ey - dy * ex;
-            if den.abs() < 1e-12 {
-                continue;
-            }
-            let (wx, wy) = (s[0] - ox, s[1] - oy);
-            let t = (wx * ey - wy * ex) / den;
-            let u = (wx * dy - wy * dx) / den;
-            if t > 0.0 && (0.0..=1.0).contains(&u) && t < best {
-                best = t;
-            }
-        }
-        best
-    }
-}
 
 fn laser() -> LaserGeometry {
     LaserGeometry::new(-PI / 2.0, PI / 180.0, 180, 0.0, 30.0, Pose2::IDENTITY).unwrap()
 }
 
 /// Scans along a corridor drive, one per 0.25 m, with 2 % odometry scale error.
-fn drive(office: &Office, n: usize) -> Vec<(Vec<f64>, Pose2)> {
+fn drive(office: &Room, n: usize) -> Vec<(Vec<f64>, Pose2)> {
     let l = laser();
     let mut out = Vec::new();
     for i in 0..n {
@@ -65,19 +24,14 @@ fn drive(office: &Office, n: usize) -> Vec<(Vec<f64>, Pose2)> {
             6.0 + 0.3 * (i as f64 * 0.3).sin(),
             0.1 * (i as f64 * 0.2).sin(),
         );
-        let ranges = (0..l.count())
-            .map(|k| {
-                let a = truth.theta + l.angle_min + k as f64 * l.angle_increment;
-                office.cast(truth.x, truth.y, a.cos(), a.sin())
-            })
-            .collect();
+        let ranges = office.scan(&l, &truth);
         out.push((ranges, Pose2::new(truth.x * 1.02, truth.y, truth.theta)));
     }
     out
 }
 
 fn bench(c: &mut Criterion) {
-    let office = Office::new();
+    let office = Room::office();
     let frames = drive(&office, 60);
     let threads = std::env::var("FUSION_SLAM_THREADS")
         .ok()

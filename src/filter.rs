@@ -604,7 +604,7 @@ pub fn integrate_scan(grid: &mut OccupancyGrid, scan: &PreparedScan, laser_pose:
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::test_world::{laser360, Room};
+    use crate::synthetic::{laser360, Room};
 
     /// A loop through the synthetic room: true poses and odometry with a heading drift.
     fn drive(steps: usize) -> (Vec<Pose2>, Vec<Pose2>) {

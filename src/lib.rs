@@ -5,7 +5,8 @@
 //! geometry, prepared scans), [`grid`] (copy-on-write tiled occupancy grid), [`likelihood`]
 //! (beam-endpoint model), [`scan_matcher`] (hill climbing), [`motion_model`] (odometry model),
 //! [`proposal`] (fused K-sample proposal and weight), [`resampling`], [`trajectory`]
-//! (shared particle paths), [`config`] and [`filter`] (the three filters).
+//! (shared particle paths), [`config`] and [`filter`] (the three filters); [`synthetic`] holds
+//! the segment worlds the tests and benchmarks drive through.
 
 pub mod config;
 pub mod error;
@@ -19,10 +20,8 @@ pub mod proposal;
 pub mod resampling;
 pub mod rng;
 pub mod scan_matcher;
+pub mod synthetic;
 pub mod trajectory;
-
-#[cfg(test)]
-pub(crate) mod test_world;
 
 pub use config::{Method, SlamConfig};
 pub use error::SlamError;

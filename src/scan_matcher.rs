@@ -106,7 +106,7 @@ mod tests {
     use super::*;
     use crate::filter::integrate_scan;
     use crate::likelihood::BeamModelParams;
-    use crate::test_world::{laser360, Room};
+    use crate::synthetic::{laser360, Room};
 
     #[test]
     fn synthetic_room_match_converges_from_offset() {

@@ -1,14 +1,40 @@
-//! Test support: a synthetic room of wall segments with an exact ray caster, independent of
-//! the code under test.
+//! Synthetic worlds of wall segments with an exact ray caster, for the tests and benchmarks.
+//! Independent of the code under test: a plain ray–segment intersection, no grid.
 
 use crate::laser::LaserGeometry;
 use crate::pose::Pose2;
 
+/// A world made of wall segments `[x0, y0, x1, y1]`, metres.
 pub struct Room {
     pub segments: Vec<[f64; 4]>,
 }
 
+impl Default for Room {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl Room {
+    /// A 20 m × 12 m office: outer walls and two rows of six boxes (the benchmark's world).
+    pub fn office() -> Self {
+        let mut segments = Vec::new();
+        let mut rect = |x0: f64, y0: f64, x1: f64, y1: f64| {
+            let p = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)];
+            for i in 0..4 {
+                let (a, b) = (p[i], p[(i + 1) % 4]);
+                segments.push([a.0, a.1, b.0, b.1]);
+            }
+        };
+        rect(0.013, 0.021, 20.013, 12.021);
+        for i in 0..6 {
+            let x = 2.0 + 3.0 * i as f64;
+            rect(x, 3.0, x + 0.7, 3.5);
+            rect(x + 1.0, 8.0, x + 1.4, 9.1);
+        }
+        Self { segments }
+    }
+
     /// A 6 m × 4 m room with a box and an alcove, corners near (0,0) and (6,4).
     pub fn new() -> Self {
         let mut segments = Vec::new();
