@@ -21,7 +21,7 @@ use crate::proposal::{fuse_samples, SampleGrid};
 use crate::resampling::{effective_sample_size, resample, sample_variance, Resampler};
 use crate::rng::Rng;
 use crate::scan_matcher::{evaluate_robot_pose, match_scan, MatcherParams};
-use crate::trajectory::ParticlePath;
+use crate::trajectory::{fill_steps, Between, ParticlePath};
 
 /// One hypothesis: a pose, a weight, its own (shared-tile) map and its path.
 #[derive(Clone)]
@@ -565,23 +565,27 @@ impl SlamFilter {
     /// `(stamp, pose)` of every step for the best particle's path: processed steps take the
     /// particle's pose; the others follow odometry from the last processed one.
     pub fn trajectory(&self) -> Vec<(f64, Pose2)> {
-        self.trajectory_of(self.best_index())
+        self.trajectory_of(self.best_index(), Between::Interpolated)
     }
 
-    /// Like [`trajectory`](Self::trajectory), for particle `i`.
-    pub fn trajectory_of(&self, i: usize) -> Vec<(f64, Pose2)> {
+    /// Like [`trajectory`](Self::trajectory), for particle `i`, with the unprocessed steps
+    /// filled as `between` says.
+    pub fn trajectory_of(&self, i: usize, between: Between) -> Vec<(f64, Pose2)> {
         let mut at: Vec<Option<Pose2>> = vec![None; self.steps.len()];
         for (step, pose) in self.particles[i].path.iter() {
             at[step] = Some(pose);
         }
-        self.steps
-            .iter()
-            .map(|s| {
-                let anchor_pose = at[s.anchor].unwrap_or_default();
-                let anchor_odom = self.steps[s.anchor].odom;
-                (s.stamp, anchor_pose.compose(&anchor_odom.relative(&s.odom)))
-            })
-            .collect()
+        let odom: Vec<Pose2> = self.steps.iter().map(|s| s.odom).collect();
+        let stamps: Vec<f64> = self.steps.iter().map(|s| s.stamp).collect();
+        // The update gate's own exchange rate between metres and radians (1 m/rad if unset).
+        let (lin, ang) = (self.config.linear_update, self.config.angular_update);
+        let metres_per_radian = if lin > 0.0 && ang > 0.0 {
+            lin / ang
+        } else {
+            1.0
+        };
+        let poses = fill_steps(&at, &odom, &stamps, metres_per_radian, between);
+        stamps.into_iter().zip(poses).collect()
     }
 
     /// The best particle's map.

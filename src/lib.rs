@@ -30,6 +30,7 @@ pub use grid::OccupancyGrid;
 pub use laser::{LaserGeometry, PreparedScan};
 pub use pose::{wrap_angle, Pose2};
 pub use resampling::Resampler;
+pub use trajectory::Between;
 
 #[cfg(feature = "python")]
 mod python;

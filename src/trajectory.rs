@@ -1,8 +1,9 @@
-//! A particle's path as a shared linked list: resampling copies one pointer, not the path.
+//! A particle's path as a shared linked list (resampling copies one pointer, not the path),
+//! and the poses of the steps between its processed ones.
 
 use std::sync::Arc;
 
-use crate::pose::Pose2;
+use crate::pose::{wrap_angle, Pose2};
 
 struct PathNode {
     pose: Pose2,
@@ -48,9 +49,115 @@ impl Drop for ParticlePath {
     }
 }
 
+/// How the steps the filter did not process get their poses in a trajectory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Between {
+    /// Odometry from the last processed pose (what the filter knew at the time).
+    Forward,
+    /// The correction (map pose against odometry) blended from the last processed step to
+    /// the next one in proportion to the motion between them, so the correction a processed
+    /// scan makes is spread over the motion that accumulated it, not put on its last step.
+    Interpolated,
+}
+
+/// The pose of every step. `processed[i]` is the particle's pose at processed step `i`
+/// (`None` for the others; step 0 must be processed); `odom` and `stamps` are every step's
+/// odometry pose and time (s). Motion is measured as path length (m) plus
+/// `metres_per_radian` × rotation (rad), both summed in absolute value.
+pub fn fill_steps(
+    processed: &[Option<Pose2>],
+    odom: &[Pose2],
+    stamps: &[f64],
+    metres_per_radian: f64,
+    between: Between,
+) -> Vec<Pose2> {
+    let n = processed.len();
+    let mut motion = vec![0.0; n];
+    for i in 1..n {
+        let d = odom[i - 1].relative(&odom[i]);
+        motion[i] = motion[i - 1] + d.x.hypot(d.y) + metres_per_radian * d.theta.abs();
+    }
+    // next[i]: the first processed step after i.
+    let mut next = vec![None; n];
+    let mut upcoming = None;
+    for i in (0..n).rev() {
+        next[i] = upcoming;
+        if processed[i].is_some() {
+            upcoming = Some(i);
+        }
+    }
+    let mut out = Vec::with_capacity(n);
+    let mut last: Option<usize> = None;
+    for i in 0..n {
+        if let Some(p) = processed[i] {
+            out.push(p);
+            last = Some(i);
+            continue;
+        }
+        let a = last.unwrap_or(0);
+        let from_a = processed[a]
+            .unwrap_or_default()
+            .compose(&odom[a].relative(&odom[i]));
+        let b = match (between, next[i]) {
+            (Between::Interpolated, Some(b)) => b,
+            _ => {
+                out.push(from_a);
+                continue;
+            }
+        };
+        let from_b = processed[b]
+            .unwrap_or_default()
+            .compose(&odom[b].relative(&odom[i]));
+        let span = motion[b] - motion[a];
+        let w = if span > 1e-12 {
+            (motion[i] - motion[a]) / span
+        } else if stamps[b] > stamps[a] {
+            (stamps[i] - stamps[a]) / (stamps[b] - stamps[a])
+        } else {
+            0.0
+        }
+        .clamp(0.0, 1.0);
+        out.push(Pose2::new(
+            from_a.x + w * (from_b.x - from_a.x),
+            from_a.y + w * (from_b.y - from_a.y),
+            from_a.theta + w * wrap_angle(from_b.theta - from_a.theta),
+        ));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn interpolation_spreads_the_correction_over_the_motion() {
+        // Odometry drives 0, 1, 2, 3 m along x; the processed steps 0 and 3 say the robot
+        // really went 3.3 m (and turned 0.3 rad): steps 1 and 2 get a third and two thirds.
+        let odom: Vec<Pose2> = (0..4).map(|i| Pose2::new(i as f64, 0.0, 0.0)).collect();
+        let stamps = [0.0, 1.0, 2.0, 3.0];
+        let processed = [
+            Some(Pose2::IDENTITY),
+            None,
+            None,
+            Some(Pose2::new(3.3, 0.0, 0.3)),
+        ];
+        let fwd = fill_steps(&processed, &odom, &stamps, 2.0, Between::Forward);
+        assert!((fwd[2].x - 2.0).abs() < 1e-12 && fwd[2].theta == 0.0);
+        let int = fill_steps(&processed, &odom, &stamps, 2.0, Between::Interpolated);
+        // From step 3 backwards: 3.3 m, heading 0.3, minus 1 m of odometry along that heading.
+        let from_b = Pose2::new(3.3, 0.0, 0.3).compose(&Pose2::new(-1.0, 0.0, 0.0));
+        let expect_x = 2.0 + (2.0 / 3.0) * (from_b.x - 2.0);
+        assert!((int[2].x - expect_x).abs() < 1e-12, "{:?}", int[2]);
+        assert!((int[2].theta - 0.2).abs() < 1e-12);
+        assert!((int[1].theta - 0.1).abs() < 1e-12);
+        assert_eq!(int[0], Pose2::IDENTITY);
+        assert_eq!(int[3], processed[3].unwrap());
+        // Steps after the last processed one follow odometry either way.
+        let processed = [Some(Pose2::new(0.5, 0.0, 0.0)), None, None, None];
+        let int = fill_steps(&processed, &odom, &stamps, 2.0, Between::Interpolated);
+        assert!((int[3].x - 3.5).abs() < 1e-12);
+    }
 
     #[test]
     fn shared_paths_and_long_drop() {

@@ -21,7 +21,8 @@ from fusion_slam.io.carmen import CarmenLog, read_carmen, write_carmen_corrected
 def logs() -> dict[str, tuple[CarmenLog, Relations]]:
     return {
         name: (
-            read_carmen(radish_file(f"{name}.clf.bz2")),
+            # The known answers score the poses exactly as the log's scan lines carry them.
+            read_carmen(radish_file(f"{name}.clf.bz2"), odometry="as_logged"),
             read_relations(radish_file(f"{name}.relations")),
         )
         for name in ("intel", "aces")

@@ -225,3 +225,65 @@ def test_write_corrected_rejects_mismatch(tmp_path: Path) -> None:
         write_carmen_corrected(tmp_path / "x.clf", [1.0, 2.0], np.zeros((2, 3)), [np.ones(3)])
     with pytest.raises(ValueError, match="poses must have shape"):
         write_carmen_corrected(tmp_path / "x.clf", [1.0], np.zeros((2, 3)), [np.ones(3)])
+
+
+def odom_line(pose: tuple[float, float, float], stamp: float) -> str:
+    p = " ".join(f"{v:.6f}" for v in pose)
+    return f"ODOM {p} 0.0 0.0 0.0 {stamp:.6f} host {stamp - 100.0:.6f}\n"
+
+
+def test_stale_scan_odometry_is_interpolated_at_the_scan_stamp(tmp_path: Path) -> None:
+    # ODOM at 1.0 s and 1.2 s; the scan at 1.15 s carries the 1.0 s reading (CARMEN's stale
+    # triple), so at its stamp it is 3/4 of the way to the 1.2 s reading; the angle crosses ±π.
+    a, b = (1.0, 2.0, 3.1), (1.4, 2.2, -3.1)
+    path = tmp_path / "stale.clf"
+    path.write_text(
+        odom_line(a, 1.0)
+        + flaser_line([1.0] * 180, a, 1.15)
+        + odom_line(b, 1.2)
+        # a scan whose triple is not the last reading (already corrected) is kept
+        + flaser_line([1.0] * 180, (9.0, 9.0, 0.0), 1.21)
+        + odom_line(b, 1.4)
+        # a scan after the last ODOM line has nothing to interpolate towards
+        + flaser_line([1.0] * 180, b, 1.5)
+    )
+    log = read_carmen(path)
+    assert log.interpolated_odometry == 1
+    first, kept, last = log.scans
+    turn = 2 * math.pi - 6.2  # from 3.1 to -3.1 rad through π: +0.0832 rad
+    expected_theta = math.remainder(3.1 + 0.75 * turn, 2 * math.pi)
+    assert first.odom == pytest.approx((1.3, 2.15, expected_theta), abs=1e-9)
+    assert kept.odom == pytest.approx((9.0, 9.0, 0.0))
+    assert last.odom == pytest.approx(b)
+    assert [s.odom for s in iter_carmen_scans(path)] == [s.odom for s in log.scans]
+    as_logged = read_carmen(path, odometry="as_logged")
+    assert as_logged.interpolated_odometry == 0
+    assert as_logged.scans[0].odom == pytest.approx(a)
+    with pytest.raises(ValueError, match="odometry must be"):
+        read_carmen(path, odometry="nearest")  # type: ignore[arg-type]
+
+
+def test_odometry_is_kept_as_logged_when_stamps_go_backwards(tmp_path: Path) -> None:
+    a, b = (1.0, 2.0, 0.0), (1.4, 2.2, 0.0)
+    path = tmp_path / "jitter.clf"
+    path.write_text(
+        odom_line(a, 1.0)
+        + flaser_line([1.0] * 180, a, 1.15)
+        + odom_line(b, 1.2)
+        + flaser_line([1.0] * 180, b, 1.1)  # the scan clock jumps back
+        + odom_line(b, 1.4)
+    )
+    log = read_carmen(path)
+    assert log.interpolated_odometry == 0
+    assert log.scans[0].odom == pytest.approx(a)
+    # Streaming cannot look ahead: it interpolated the first scan before seeing the jump.
+    streamed = list(iter_carmen_scans(path))
+    assert streamed[0].odom == pytest.approx((1.3, 2.15, 0.0))
+    assert streamed[1].odom == pytest.approx(b)
+
+
+def test_aces_scan_odometry_is_interpolated_and_intel_is_not() -> None:
+    aces = read_carmen(radish_file("aces.clf.bz2"))
+    intel = read_carmen(radish_file("intel.clf.bz2"))
+    assert aces.interpolated_odometry > 0.95 * len(aces.scans)
+    assert intel.interpolated_odometry == 0

@@ -207,11 +207,18 @@ class FusionSlam:
         data, prob, res, ox, oy = self._core.map()
         return OccupancyGrid(data, res, (ox, oy, 0.0), probabilities=prob)
 
-    def trajectory(self, particle: int | None = None) -> np.ndarray:
+    def trajectory(self, particle: int | None = None, *, forward: bool = False) -> np.ndarray:
         """(n, 4) array of stamp s, x m, y m, theta rad for every step so far, along the current
-        best particle's path (or particle ``particle``'s). Steps the filter did not process
-        follow odometry from the last processed pose."""
-        return self._core.trajectory(particle)
+        best particle's path (or particle ``particle``'s).
+
+        A step the filter did not process (the update gate held it back) gets the odometry
+        from the processed steps around it, with the correction the next processed scan made
+        (its map pose against its odometry) spread over the motion in between, in proportion
+        to path length plus rotation (rotation counted at ``linear_update / angular_update``
+        metres per radian). Steps after the last processed one, and every step with
+        ``forward=True``, follow odometry from the last processed pose: what the filter knew
+        at the time, as :meth:`step` returned it."""
+        return self._core.trajectory(particle, forward)
 
     def particles(self) -> ParticleSet:
         """The particles' current poses and normalised weights."""

@@ -14,6 +14,7 @@ use crate::filter::SlamFilter;
 use crate::laser::LaserGeometry;
 use crate::pose::Pose2;
 use crate::resampling::Resampler;
+use crate::trajectory::Between;
 
 fn get<'py, T: FromPyObjectOwned<'py>>(
     value: &Bound<'py, PyAny>,
@@ -180,21 +181,30 @@ impl PyFilter {
         self.inner.validate_step(count, &o, stamp).map_err(to_py)
     }
 
-    /// (n, 4) array: stamp s, x m, y m, theta rad of the best particle for every step.
+    /// (n, 4) array: stamp s, x m, y m, theta rad of the best particle (or `particle`) for
+    /// every step; unprocessed steps interpolated between processed ones unless `forward`.
+    #[pyo3(signature = (particle, forward=false))]
     fn trajectory<'py>(
         &self,
         py: Python<'py>,
         particle: Option<usize>,
+        forward: bool,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let traj = match particle {
-            None => self.inner.trajectory(),
-            Some(i) if i < self.inner.particles().len() => self.inner.trajectory_of(i),
+        let between = if forward {
+            Between::Forward
+        } else {
+            Between::Interpolated
+        };
+        let i = match particle {
+            None => self.inner.best_index(),
+            Some(i) if i < self.inner.particles().len() => i,
             Some(i) => {
                 return Err(PyValueError::new_err(format!(
                     "particle index {i} out of range"
                 )))
             }
         };
+        let traj = self.inner.trajectory_of(i, between);
         let mut flat = Vec::with_capacity(traj.len() * 4);
         for (s, p) in &traj {
             flat.extend_from_slice(&[*s, p.x, p.y, p.theta]);

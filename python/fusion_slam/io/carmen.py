@@ -41,6 +41,22 @@ relations files refer to scans by these stamps, and corrected logs must echo the
 :attr:`CarmenLog.out_of_order_scans` counts them, and :func:`monotone_stamps` gives a
 non-decreasing copy (running maximum) for consumers that need time to move forward.
 
+**Odometry at the scan's time.** A FLASER line's ``odom_*`` triple is the last ODOM reading
+the laser process had received, not the odometry at the scan's own stamp: in ``aces.clf`` it
+is 0.05–0.18 s old (10th–90th percentile) with ODOM at ~5.5 Hz, several centimetres of travel.
+With ``odometry="interpolate"`` the reader gives a scan the odometry interpolated at its stamp
+between that ODOM reading and the next one in the file (x, y linearly, θ wrapped), when the
+logged triple is that ODOM reading (within 1e-5) and the scan's stamp lies between the two
+readings' stamps; otherwise (no ODOM lines, a robot pose the logger had already corrected) the
+logged triple is kept. Interpolating by stamp needs clocks that can be trusted: in
+``intel.clf``, whose scan and ODOM stamps both jump backwards, it makes the odometry worse
+(the mean error of the raw odometry on the relations under 5 s grows from 0.0220 to 0.0238 m,
+while on ``aces.clf`` it falls from 0.0373 to 0.0341 m and the median from 0.050 to 0.027 m).
+So the default, ``odometry="auto"``, interpolates only a log whose scan and ODOM stamps never
+decrease (:func:`iter_carmen_scans`, which cannot look ahead, stops interpolating at the first
+decrease). :attr:`CarmenLog.interpolated_odometry` counts the scans changed;
+``odometry="as_logged"`` keeps every triple as written.
+
 **Malformed lines** (too few numbers, non-numbers, a non-finite pose or stamp) raise
 :class:`ValueError` naming the file and line. With ``on_error="skip"`` they are skipped instead,
 counted in ``skipped["malformed"]`` and reported with one :class:`UserWarning`.
@@ -51,6 +67,7 @@ pages (originally the Radish repository), CC-BY 3.0.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import warnings
@@ -81,6 +98,7 @@ FLASER_RANGE_MAX = 50.0
 """Default ``range_max`` (metres) of FLASER scans: readings at or above it are no-return."""
 
 OnError = Literal["raise", "skip"]
+OdometryMode = Literal["auto", "interpolate", "as_logged"]
 
 
 @dataclass
@@ -95,6 +113,8 @@ class CarmenLog:
             when the log has none.
         params: every PARAM line, name → value text (the last one wins).
         skipped: lines not used, by message name (``"#"`` for comments, ``"malformed"``).
+        interpolated_odometry: scans whose odometry was interpolated at their stamp between
+            the ODOM readings around them (see the module docs); 0 with ``"as_logged"``.
     """
 
     path: Path
@@ -103,6 +123,7 @@ class CarmenLog:
     truepos: np.ndarray | None
     params: dict[str, str]
     skipped: dict[str, int] = field(default_factory=dict)
+    interpolated_odometry: int = 0
 
     def scan_stamps(self) -> np.ndarray:
         """The scans' ipc timestamps as written, seconds, shape (n,)."""
@@ -365,14 +386,16 @@ def iter_carmen_scans(
     *,
     flaser_range_max: float = FLASER_RANGE_MAX,
     on_error: OnError = "raise",
+    odometry: OdometryMode = "auto",
 ) -> Iterator[LaserScanRecord]:
     """Stream the laser scans of a CARMEN log in file order, without holding the file in memory.
 
     Same parsing as :func:`read_carmen`, but ``truth`` is always ``None`` (attaching TRUEPOS
-    needs the lines after a scan too).
+    needs the lines after a scan too). A scan is yielded once the ODOM line after it is read.
     """
     parser = _Parser(Path(path), flaser_range_max, on_error)
-    for kind, value in parser.messages():
+    sync = _OdometrySync(odometry)
+    for kind, value in sync.messages(parser.messages()):
         if kind == "scan":
             assert isinstance(value, LaserScanRecord)
             yield value
@@ -383,6 +406,7 @@ def read_carmen(
     *,
     flaser_range_max: float = FLASER_RANGE_MAX,
     on_error: OnError = "raise",
+    odometry: OdometryMode = "auto",
 ) -> CarmenLog:
     """Read a CARMEN log (plain, gzip or bzip2; detected from the file's first bytes).
 
@@ -393,6 +417,10 @@ def read_carmen(
         on_error: ``"raise"`` (default) raises :class:`ValueError` naming file and line on the
             first malformed line; ``"skip"`` skips such lines, counts them in
             ``skipped["malformed"]`` and warns once.
+        odometry: ``"interpolate"`` gives each scan the odometry at its own stamp, interpolated
+            between the ODOM readings around it, where the log allows; ``"as_logged"`` keeps
+            the scan line's odometry triple as written; ``"auto"`` (default) interpolates when
+            the log's scan and ODOM stamps never decrease (see the module docs).
 
     Returns:
         The scans in file order with stamps as written (see the module docs about intel's
@@ -400,15 +428,21 @@ def read_carmen(
         TRUEPOS pose interpolated at its stamp (``None`` outside the TRUEPOS time span).
     """
     parser = _Parser(Path(path), flaser_range_max, on_error)
+    sync = _OdometrySync(odometry)
+    messages: Iterator[tuple[str, object]] = parser.messages()
+    if odometry == "auto":
+        everything = list(messages)
+        sync.mode = "interpolate" if _stamps_never_decrease(everything) else "as_logged"
+        messages = iter(everything)
     scans: list[LaserScanRecord] = []
-    odometry: list[tuple[float, float, float, float]] = []
+    odom_rows: list[tuple[float, float, float, float]] = []
     truepos: list[tuple[float, float, float, float]] = []
-    for kind, value in parser.messages():
+    for kind, value in sync.messages(messages):
         if kind == "scan":
             assert isinstance(value, LaserScanRecord)
             scans.append(value)
         elif kind == "odom":
-            odometry.append(value)  # type: ignore[arg-type]
+            odom_rows.append(value)  # type: ignore[arg-type]
         else:
             truepos.append(value)  # type: ignore[arg-type]
     truth_array = np.array(truepos, dtype=np.float64).reshape(-1, 4) if truepos else None
@@ -417,11 +451,76 @@ def read_carmen(
     return CarmenLog(
         path=Path(path),
         scans=scans,
-        odometry=np.array(odometry, dtype=np.float64).reshape(-1, 4),
+        odometry=np.array(odom_rows, dtype=np.float64).reshape(-1, 4),
         truepos=truth_array,
         params=parser.params,
         skipped=parser.skipped,
+        interpolated_odometry=sync.interpolated,
     )
+
+
+class _OdometrySync:
+    """Gives scans the odometry at their own stamp (module docs, "Odometry at the scan's time").
+
+    Scans wait until the next ODOM line; a scan whose logged odometry is the last ODOM reading
+    and whose stamp lies between it and the next one gets the interpolated pose.
+    """
+
+    def __init__(self, mode: OdometryMode) -> None:
+        if mode not in ("auto", "interpolate", "as_logged"):
+            raise ValueError(f"odometry must be 'auto', 'interpolate' or 'as_logged', got {mode!r}")
+        self.mode = mode
+        self.interpolated = 0
+
+    def messages(self, messages: Iterator[tuple[str, object]]) -> Iterator[tuple[str, object]]:
+        """The messages with scans' odometry resynchronised; "auto" here (streaming) stops
+        interpolating at the first stamp that decreases."""
+        if self.mode == "as_logged":
+            yield from messages
+            return
+        last: tuple[float, float, float, float] | None = None
+        waiting: list[LaserScanRecord] = []
+        clocks = _MonotoneClocks()
+        for kind, value in messages:
+            if self.mode == "auto" and not clocks.still_monotone(kind, value):
+                self.mode = "as_logged"
+            if kind == "odom":
+                row: tuple[float, float, float, float] = value  # type: ignore[assignment]
+                for scan in waiting:
+                    yield ("scan", self._at_stamp(scan, last, row))
+                waiting.clear()
+                last = row
+                yield (kind, value)
+            elif kind == "scan" and last is not None and self.mode != "as_logged":
+                waiting.append(value)  # type: ignore[arg-type]
+            else:
+                yield (kind, value)
+        for scan in waiting:
+            yield ("scan", scan)
+
+    def _at_stamp(
+        self,
+        scan: LaserScanRecord,
+        before: tuple[float, float, float, float] | None,
+        after: tuple[float, float, float, float],
+    ) -> LaserScanRecord:
+        if before is None or self.mode == "as_logged":
+            return scan
+        t0, t1, t = before[0], after[0], scan.stamp
+        logged_is_before = all(
+            abs(a - b) <= 1e-5 for a, b in zip(scan.odom, before[1:], strict=True)
+        )
+        if not (logged_is_before and t1 > t0 and t0 <= t <= t1):
+            return scan
+        f = (t - t0) / (t1 - t0)
+        theta = wrap_angle(before[3] + f * wrap_angle(after[3] - before[3]))
+        pose = (
+            before[1] + f * (after[1] - before[1]),
+            before[2] + f * (after[2] - before[2]),
+            float(theta),
+        )
+        self.interpolated += 1
+        return dataclasses.replace(scan, odom=pose)
 
 
 def _attach_truth(scans: list[LaserScanRecord], truepos: np.ndarray) -> list[LaserScanRecord]:
@@ -498,3 +597,28 @@ def write_carmen_corrected(
                 f"FLASER {ranges.size} {range_text} {pose} {pose} "
                 f"{stamps_arr[i]:.6f} {hostname} {stamps_arr[i] - start:.6f}\n"
             )
+
+
+class _MonotoneClocks:
+    """Tracks whether the scan stamps and the ODOM stamps have each never decreased."""
+
+    def __init__(self) -> None:
+        self.last_scan = -math.inf
+        self.last_odom = -math.inf
+        self.monotone = True
+
+    def still_monotone(self, kind: str, value: object) -> bool:
+        if kind == "scan":
+            stamp = value.stamp  # type: ignore[attr-defined]
+            self.monotone &= stamp >= self.last_scan
+            self.last_scan = stamp
+        elif kind == "odom":
+            stamp = value[0]  # type: ignore[index]
+            self.monotone &= stamp >= self.last_odom
+            self.last_odom = stamp
+        return self.monotone
+
+
+def _stamps_never_decrease(messages: list[tuple[str, object]]) -> bool:
+    clocks = _MonotoneClocks()
+    return all(clocks.still_monotone(kind, value) for kind, value in messages)
