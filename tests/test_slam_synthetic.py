@@ -87,14 +87,23 @@ def test_map_walls_where_the_room_is(runs):
     assert np.mean(d < 2 * grid.resolution) > 0.9
 
 
-def test_trajectory_covers_every_step_and_unprocessed_follow_odometry(runs):
+def test_trajectory_covers_every_step_and_interpolates_unprocessed_ones(runs):
     slam, truth, odom = runs["gmapping"]
     traj = slam.trajectory()
+    forward = slam.trajectory(forward=True)
     assert slam.steps == len(truth)
     assert 0 < slam.processed_scans < slam.steps
     np.testing.assert_allclose(traj[:, 0], 0.2 * np.arange(len(truth)))
-    # The last step's pose is what step() returned.
+    # The last step's pose is what step() returned, in both versions.
     assert tuple(traj[-1, 1:]) == pytest.approx(tuple(slam.pose))
+    assert tuple(forward[-1, 1:]) == pytest.approx(tuple(slam.pose))
+    # Processed steps agree; the steps between them differ, and the interpolated ones are
+    # closer to the true poses than odometry from the last processed pose.
+    same = np.all(np.abs(traj[:, 1:] - forward[:, 1:]) < 1e-12, axis=1)
+    assert slam.processed_scans <= same.sum() < slam.steps
+    err_interp = _position_errors(traj[~same, 1:], truth[~same])
+    err_forward = _position_errors(forward[~same, 1:], truth[~same])
+    assert err_interp.mean() < err_forward.mean()
 
 
 def test_diagnostics_and_particles(runs):

@@ -112,6 +112,8 @@ def _open_carmen(path: Path, name: str) -> Source:
         raise InputError(f"{name}: cannot read as a CARMEN log: {exc}") from None
     laser = _common_laser(log.scans, name)
     extra = f", {log.out_of_order_scans} out-of-order stamps" if log.out_of_order_scans else ""
+    if log.interpolated_odometry:
+        extra += f", odometry interpolated at {log.interpolated_odometry} scan stamps"
     return Source(
         name=name,
         kind="carmen",
