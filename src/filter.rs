@@ -64,8 +64,6 @@ pub struct StepDiagnostics {
 struct StepRecord {
     stamp: f64,
     odom: Pose2,
-    /// Index of the last processed step at or before this one.
-    anchor: usize,
 }
 
 struct ProposalOutcome {
@@ -351,16 +349,7 @@ impl SlamFilter {
         };
         let process = self.should_process(travel, stamp);
         self.travel_since_update = if process { (0.0, 0.0) } else { travel };
-        let anchor = if process {
-            index
-        } else {
-            self.last_processed.map_or(index, |l| l.2)
-        };
-        self.steps.push(StepRecord {
-            stamp,
-            odom,
-            anchor,
-        });
+        self.steps.push(StepRecord { stamp, odom });
         if process {
             let scan = PreparedScan::new(
                 &self.laser,

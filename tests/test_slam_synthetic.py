@@ -126,3 +126,14 @@ def test_same_seed_same_result_on_one_and_two_threads():
     np.testing.assert_array_equal(a.map().data, b.map().data)
     c, _, _ = _run("fusion", seed=4, threads=2)
     assert not np.array_equal(a.trajectory(), c.trajectory())
+
+
+def test_pose_before_and_after_steps():
+    segs = room_segments()
+    truth, odom = drive()
+    slam = FusionSlam(SlamConfig(particles=5), LASER, initial_pose=(1.0, 2.0, 0.5))
+    assert tuple(slam.pose) == (1.0, 2.0, 0.5)
+    assert tuple(FusionSlam(SlamConfig(particles=5), LASER).pose) == (0.0, 0.0, 0.0)
+    for i in range(5):
+        returned = slam.step(scan(segs, tuple(truth[i])), tuple(odom[i]), stamp=0.2 * i)
+        assert tuple(slam.pose) == tuple(returned)

@@ -62,7 +62,12 @@ class SlamConfig:
     unmatched_distance: float = 0.2
     """Distance counted in the log-likelihood for a beam that matches nothing, metres."""
     observation_gain: float = 3.0
-    """Weight increments (log-likelihoods) are divided by this, smoothing the weights [ogain]."""
+    """Weight increments (log-likelihoods) are divided by this, smoothing the weights [ogain].
+
+    slam_gmapping divides by ``ogain × particles`` (its ``normalize()``), this filter by
+    ``observation_gain`` alone; ``from_gmapping`` passes ``ogain`` through unchanged. At 30
+    particles, gains from 3 to 90 gave the same relation error on the aces log within the
+    spread of seeds (docs/BENCHMARKS.md)."""
     beam_skip: int = 0
     """Beams skipped between two beams used by the likelihood [lskip]."""
 

@@ -122,6 +122,7 @@ class FusionSlam:
             *laser.offset,
         )
         self._core = _core.Filter(config.to_dict(), geometry, init)
+        self._initial_pose = Pose(*init) if init is not None else Pose(0.0, 0.0, 0.0)
         self._last_stamp: float | None = None
 
     @property
@@ -196,11 +197,12 @@ class FusionSlam:
 
     @property
     def pose(self) -> Pose:
-        """The best particle's current pose (map frame); the initial pose before any step."""
-        traj = self._core.trajectory(None)
-        if len(traj) == 0:
-            return Pose(0.0, 0.0, 0.0)
-        return Pose(*(float(v) for v in traj[-1, 1:]))
+        """The best particle's current pose (map frame): what the last :meth:`step` returned;
+        before any step the initial pose (the origin when none was given)."""
+        now = self._core.current_pose()
+        if now is None:
+            return self._initial_pose
+        return Pose(*now)
 
     def map(self) -> OccupancyGrid:
         """The best particle's occupancy grid, cropped to the observed area."""

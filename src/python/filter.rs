@@ -286,6 +286,15 @@ impl PyFilter {
         Ok(out)
     }
 
+    /// The best particle's pose now (x m, y m, theta rad), `None` before the first step.
+    fn current_pose(&self) -> Option<(f64, f64, f64)> {
+        if self.inner.step_count() == 0 {
+            return None;
+        }
+        let p = self.inner.particle_pose_now(self.inner.best_index());
+        Some((p.x, p.y, p.theta))
+    }
+
     /// Bytes of map memory over all particles, shared tiles counted once.
     fn map_memory_bytes(&self) -> usize {
         self.inner.map_memory_bytes()
