@@ -88,7 +88,7 @@ def test_eval_reproduces_relations_on_raw_odometry(capsys, intel_excerpt, tmp_pa
         capsys, "eval", str(log), "--relations", str(relations_file), "--json", str(out_json)
     )
     assert code == 0, err
-    carmen = read_carmen(log)
+    carmen = read_carmen(log, odometry="as_logged")  # eval scores the poses as written
     expected = evaluate_relations(
         read_relations(relations_file), carmen.scan_stamps(), carmen.scan_odometry()
     )

@@ -299,3 +299,16 @@ def test_sim_run_has_ground_truth_metrics(sim_run, tmp_path):
 def test_unknown_world():
     with pytest.raises(InputError, match="unknown simulator world 'atlantis'.*turtlebot3_house"):
         open_source("sim:atlantis")
+
+
+def test_carmen_odometry_choice(tmp_path):
+    log = cut_carmen_log(_require(DATA / "aces.clf.bz2"), tmp_path / "aces_head.clf", 400)
+    logged = read_carmen(log, odometry="as_logged").scan_odometry()
+    auto = open_source(str(log))
+    assert "odometry interpolated at" in auto.description
+    assert not np.allclose(auto.scan_odometry, logged)
+    kept = open_source(str(log), carmen_odometry="as_logged")
+    np.testing.assert_array_equal(kept.scan_odometry, logged)
+    assert "interpolated" not in kept.description
+    with pytest.raises(InputError, match="CARMEN odometry must be"):
+        open_source(str(log), carmen_odometry="nearest")

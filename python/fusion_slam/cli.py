@@ -203,6 +203,14 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
             metavar="TOPIC",
             help="a bag's Odometry topic (default: the only one, else odom -> base on /tf)",
         )
+    g.add_argument(
+        "--carmen-odometry",
+        choices=("auto", "interpolate", "as_logged"),
+        default="auto",
+        help="a CARMEN log's scan odometry: interpolated at each scan's stamp between the ODOM "
+        "readings around it, or as the scan line carries it (the last ODOM reading); auto "
+        "interpolates when the log's stamps never go backwards (default: auto)",
+    )
     g.add_argument("--no-figure", action="store_true", help="do not draw the PNG figure(s)")
 
 
@@ -356,6 +364,7 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "sim_seed": args.sim_seed,
         "scan_topic": getattr(args, "scan_topic", None),
         "odom_topic": getattr(args, "odom_topic", None),
+        "carmen_odometry": args.carmen_odometry,
         "progress": _progress_wanted(args),
     }
 
@@ -377,6 +386,7 @@ def _open_input(spec: str, args: argparse.Namespace) -> Source:
         route=args.route,
         scan_topic=getattr(args, "scan_topic", None),
         odom_topic=getattr(args, "odom_topic", None),
+        carmen_odometry=args.carmen_odometry,
     )
 
 
@@ -493,7 +503,7 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     relations = load_relations(args.relations) if args.relations else None
     stamps, poses, odometry = read_trajectory_file(args.trajectory)
     if args.odometry:
-        odometry = open_source(args.odometry).odometry
+        odometry = open_source(args.odometry, carmen_odometry="as_logged").odometry
     elif odometry is None:
         odometry = np.column_stack([stamps, poses])
     truth = truth_stamps = None

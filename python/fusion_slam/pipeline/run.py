@@ -164,6 +164,7 @@ def run_pipeline(
     sim_seed: int | None = None,
     scan_topic: str | None = None,
     odom_topic: str | None = None,
+    carmen_odometry: str = "auto",
     progress: bool = False,
 ) -> PipelineResult:
     """Run SLAM over an input and score it against whatever ground truth it has.
@@ -185,6 +186,8 @@ def run_pipeline(
         route: simulator route name (``sim:`` only).
         sim_seed: the simulator's seed (``None`` = ``seed``).
         scan_topic, odom_topic: a bag's LaserScan and Odometry topics (``None``: the only one).
+        carmen_odometry: a CARMEN log's scan odometry: ``auto``, ``interpolate`` or
+            ``as_logged`` (see :func:`fusion_slam.io.read_carmen`).
         progress: show a progress bar (tqdm, on stderr).
 
     Raises:
@@ -210,6 +213,7 @@ def run_pipeline(
             route=route,
             scan_topic=scan_topic,
             odom_topic=odom_topic,
+            carmen_odometry=carmen_odometry,
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part

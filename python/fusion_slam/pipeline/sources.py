@@ -100,11 +100,15 @@ def _truth_of(scans: list[LaserScanRecord]) -> np.ndarray | None:
     return None
 
 
-def _open_carmen(path: Path, name: str) -> Source:
+def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
     from fusion_slam.io.carmen import read_carmen
 
+    if odometry not in ("auto", "interpolate", "as_logged"):
+        raise InputError(
+            f"CARMEN odometry must be auto, interpolate or as_logged, got {odometry!r}"
+        )
     try:
-        log = read_carmen(path)
+        log = read_carmen(path, odometry=odometry)  # type: ignore[arg-type]
     except UnicodeDecodeError:
         raise InputError(f"{name}: not a CARMEN log (binary content)") from None
     except (EOFError, OSError, ValueError) as exc:
@@ -205,6 +209,7 @@ def open_source(
     route: str = "explore",
     scan_topic: str | None = None,
     odom_topic: str | None = None,
+    carmen_odometry: str = "auto",
 ) -> Source:
     """Read or simulate an input (see the module docs).
 
@@ -215,6 +220,8 @@ def open_source(
         route: the simulator's route name; simulator only.
         scan_topic, odom_topic: the LaserScan and Odometry topics of a bag (``None``: the only
             one there is); bags only.
+        carmen_odometry: ``auto``, ``interpolate`` or ``as_logged``: the scans' odometry in a
+            CARMEN log (see :func:`fusion_slam.io.read_carmen`); CARMEN logs only.
 
     Raises:
         InputError: missing file, unreadable or wrong format, unknown world, no scans.
@@ -228,4 +235,4 @@ def open_source(
         raise InputError(f"input not found: {spec}")
     if path.is_dir() or path.suffix.lower() in BAG_SUFFIXES:
         return _open_bag(path, spec, scan_topic, odom_topic)
-    return _open_carmen(path, spec)
+    return _open_carmen(path, spec, carmen_odometry)

@@ -34,8 +34,8 @@ def read_tum_file(
 def read_trajectory_file(
     path: str | os.PathLike[str],
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-    """Read a trajectory to score: a TUM file, or a CARMEN log (its scans' poses: the raw
-    odometry of a raw log, the corrected poses of a ``corrected.clf``).
+    """Read a trajectory to score: a TUM file, or a CARMEN log (its scans' poses exactly as
+    written: the raw odometry of a raw log, the corrected poses of a ``corrected.clf``).
 
     The format is told by the first non-comment line: a message name (``FLASER``, ``PARAM``…)
     means CARMEN, a number means TUM.
@@ -60,7 +60,7 @@ def read_trajectory_file(
     except (OSError, EOFError) as exc:
         raise InputError(f"cannot read {path}: {exc}") from None
     if first[:1].isalpha():
-        source = open_source(str(file))
+        source = open_source(str(file), carmen_odometry="as_logged")
         return source.stamps, source.scan_odometry, source.odometry
     stamps, poses = read_tum_file(file)
     return stamps, poses, None
