@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from _shared_data import RADISH
+from _shared_data import RADISH, require_data
 from fusion_slam import SlamConfig
 from fusion_slam.eval import evaluate_relations, read_relations
 from fusion_slam.io import read_carmen, read_tum
@@ -43,9 +43,7 @@ SUMMARY_KEYS = (
 
 
 def _require(path: Path) -> Path:
-    if not path.exists():
-        pytest.fail(f"test data {path} is missing: the shared/ folder must sit beside the clone")
-    return path
+    return require_data(path)
 
 
 def cut_carmen_log(source: Path, target: Path, scans: int) -> Path:

@@ -6,7 +6,7 @@ import bz2
 import re
 from pathlib import Path
 
-from _shared_data import RADISH
+from _shared_data import RADISH, require_data
 
 ROOT = Path(__file__).resolve().parents[1]
 INTEL = RADISH / "intel.clf.bz2"
@@ -23,7 +23,7 @@ def test_readme_has_both_examples():
 
 
 def test_readme_log_example(tmp_path, monkeypatch):
-    assert INTEL.exists(), f"shared data missing: {INTEL}"
+    require_data(INTEL)
     excerpt = tmp_path / "intel_excerpt.clf"
     with bz2.open(INTEL, "rt") as f:
         lines = [next(f) for _ in range(4000)]
