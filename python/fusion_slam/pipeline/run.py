@@ -52,7 +52,8 @@ class PipelineResult:
         wall_time_s: compute time of the filter over all scans, seconds (reading the input
             and simulating are not included).
         processed_scans: scans that passed the update gate.
-        peak_rss_mb: peak resident memory of the process at the end of the run, MB.
+        peak_rss_mb: peak resident memory of the process at the end of the run (reading and
+            SLAM; before any output, e.g. the matplotlib figure, is written), MB.
         map_memory_mb: map memory held by all particles at the end, MB (shared tiles once).
         metrics: the estimate's scores (empty without ground truth).
         odometry_metrics: the raw odometry's scores, for comparison.
