@@ -103,7 +103,7 @@ pub struct SlamFilter {
     steps: Vec<StepRecord>,
     initial_pose: Option<Pose2>,
     /// Odometry pose and stamp at the last processed step.
-    last_processed: Option<(Pose2, f64, usize)>,
+    last_processed: Option<(Pose2, f64)>,
     processed_count: u64,
     /// Odometry path length (m) and summed |rotation| (rad) since the last processed scan.
     travel_since_update: (f64, f64),
@@ -267,7 +267,7 @@ impl SlamFilter {
     pub fn particle_pose_now(&self, i: usize) -> Pose2 {
         let p = &self.particles[i];
         match (self.last_processed, self.steps.last()) {
-            (Some((odom_then, _, _)), Some(now)) => p.pose.compose(&odom_then.relative(&now.odom)),
+            (Some((odom_then, _)), Some(now)) => p.pose.compose(&odom_then.relative(&now.odom)),
             _ => p.pose,
         }
     }
@@ -323,7 +323,7 @@ impl SlamFilter {
     /// (radians) of the odometry since the last processed scan, as GMapping counts them, so a
     /// robot that drives away and back still gets its scans processed.
     fn should_process(&self, travel: (f64, f64), stamp: f64) -> bool {
-        let Some((_, last_stamp, _)) = self.last_processed else {
+        let Some((_, last_stamp)) = self.last_processed else {
             return true;
         };
         travel.0 >= self.config.linear_update
@@ -364,7 +364,7 @@ impl SlamFilter {
                 let u = self.last_processed.unwrap().0.relative(&odom);
                 self.update(&scan, &u, index);
             }
-            self.last_processed = Some((odom, stamp, index));
+            self.last_processed = Some((odom, stamp));
             self.processed_count += 1;
         } else {
             self.diagnostics = StepDiagnostics {
@@ -552,7 +552,8 @@ impl SlamFilter {
     }
 
     /// `(stamp, pose)` of every step for the best particle's path: processed steps take the
-    /// particle's pose; the others follow odometry from the last processed one.
+    /// particle's pose; the others are interpolated between the processed ones around them
+    /// ([`Between::Interpolated`]).
     pub fn trajectory(&self) -> Vec<(f64, Pose2)> {
         self.trajectory_of(self.best_index(), Between::Interpolated)
     }

@@ -18,6 +18,7 @@ from typing import Any, NoReturn, TextIO
 
 import numpy as np
 
+from fusion_slam.io.carmen import ODOMETRY_MODES
 from fusion_slam.pipeline import (
     METHODS,
     InputError,
@@ -205,7 +206,7 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
         )
     g.add_argument(
         "--carmen-odometry",
-        choices=("auto", "interpolate", "as_logged"),
+        choices=ODOMETRY_MODES,
         default="auto",
         help="a CARMEN log's scan odometry: interpolated at each scan's stamp between the ODOM "
         "readings around it, or as the scan line carries it (the last ODOM reading); auto "

@@ -74,7 +74,7 @@ import warnings
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal
+from typing import Literal, get_args
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -86,6 +86,7 @@ from fusion_slam.laser import LaserSpec
 
 __all__ = [
     "FLASER_RANGE_MAX",
+    "ODOMETRY_MODES",
     "CarmenLog",
     "read_carmen",
     "iter_carmen_scans",
@@ -99,6 +100,8 @@ FLASER_RANGE_MAX = 50.0
 
 OnError = Literal["raise", "skip"]
 OdometryMode = Literal["auto", "interpolate", "as_logged"]
+ODOMETRY_MODES: tuple[str, ...] = get_args(OdometryMode)
+"""The values of ``odometry=`` in :func:`read_carmen` and :func:`iter_carmen_scans`."""
 
 
 @dataclass
@@ -467,8 +470,8 @@ class _OdometrySync:
     """
 
     def __init__(self, mode: OdometryMode) -> None:
-        if mode not in ("auto", "interpolate", "as_logged"):
-            raise ValueError(f"odometry must be 'auto', 'interpolate' or 'as_logged', got {mode!r}")
+        if mode not in ODOMETRY_MODES:
+            raise ValueError(f"odometry must be one of {', '.join(ODOMETRY_MODES)}, got {mode!r}")
         self.mode = mode
         self.interpolated = 0
 
@@ -521,6 +524,31 @@ class _OdometrySync:
         )
         self.interpolated += 1
         return dataclasses.replace(scan, odom=pose)
+
+
+class _MonotoneClocks:
+    """Tracks whether the scan stamps and the ODOM stamps have each never decreased."""
+
+    def __init__(self) -> None:
+        self.last_scan = -math.inf
+        self.last_odom = -math.inf
+        self.monotone = True
+
+    def still_monotone(self, kind: str, value: object) -> bool:
+        if kind == "scan":
+            stamp = value.stamp  # type: ignore[attr-defined]
+            self.monotone &= stamp >= self.last_scan
+            self.last_scan = stamp
+        elif kind == "odom":
+            stamp = value[0]  # type: ignore[index]
+            self.monotone &= stamp >= self.last_odom
+            self.last_odom = stamp
+        return self.monotone
+
+
+def _stamps_never_decrease(messages: list[tuple[str, object]]) -> bool:
+    clocks = _MonotoneClocks()
+    return all(clocks.still_monotone(kind, value) for kind, value in messages)
 
 
 def _attach_truth(scans: list[LaserScanRecord], truepos: np.ndarray) -> list[LaserScanRecord]:
@@ -597,28 +625,3 @@ def write_carmen_corrected(
                 f"FLASER {ranges.size} {range_text} {pose} {pose} "
                 f"{stamps_arr[i]:.6f} {hostname} {stamps_arr[i] - start:.6f}\n"
             )
-
-
-class _MonotoneClocks:
-    """Tracks whether the scan stamps and the ODOM stamps have each never decreased."""
-
-    def __init__(self) -> None:
-        self.last_scan = -math.inf
-        self.last_odom = -math.inf
-        self.monotone = True
-
-    def still_monotone(self, kind: str, value: object) -> bool:
-        if kind == "scan":
-            stamp = value.stamp  # type: ignore[attr-defined]
-            self.monotone &= stamp >= self.last_scan
-            self.last_scan = stamp
-        elif kind == "odom":
-            stamp = value[0]  # type: ignore[index]
-            self.monotone &= stamp >= self.last_odom
-            self.last_odom = stamp
-        return self.monotone
-
-
-def _stamps_never_decrease(messages: list[tuple[str, object]]) -> bool:
-    clocks = _MonotoneClocks()
-    return all(clocks.still_monotone(kind, value) for kind, value in messages)

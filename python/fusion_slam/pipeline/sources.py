@@ -101,11 +101,12 @@ def _truth_of(scans: list[LaserScanRecord]) -> np.ndarray | None:
 
 
 def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
-    from fusion_slam.io.carmen import read_carmen
+    from fusion_slam.io.carmen import ODOMETRY_MODES, read_carmen
 
-    if odometry not in ("auto", "interpolate", "as_logged"):
+    if odometry not in ODOMETRY_MODES:
+        # Checked here: read_carmen's ValueError would read as a malformed log below.
         raise InputError(
-            f"CARMEN odometry must be auto, interpolate or as_logged, got {odometry!r}"
+            f"CARMEN odometry must be one of {', '.join(ODOMETRY_MODES)}, got {odometry!r}"
         )
     try:
         log = read_carmen(path, odometry=odometry)  # type: ignore[arg-type]
