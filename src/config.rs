@@ -110,6 +110,18 @@ pub struct SlamConfig {
     pub fused_weight: bool,
     /// F3: adaptive low-variance resampling (else multinomial at every processed scan).
     pub fused_resampling: bool,
+
+    /// The scan was taken this many seconds before its stamp: odometry is interpolated at
+    /// `stamp − scan_latency` (see [`crate::latency`]).
+    pub scan_latency: f64,
+    /// Trajectory smoother: standard deviation of a processed pose's x and y, metres.
+    pub smoother_pose_std_xy: f64,
+    /// ... of a processed pose's heading, radians.
+    pub smoother_pose_std_theta: f64,
+    /// ... odometry's translational error, metres per √(metre of motion).
+    pub smoother_odom_std_xy: f64,
+    /// ... odometry's heading error, radians per √(metre of motion).
+    pub smoother_odom_std_theta: f64,
 }
 
 impl Default for SlamConfig {
@@ -152,6 +164,11 @@ impl Default for SlamConfig {
             fused_proposal: true,
             fused_weight: true,
             fused_resampling: true,
+            scan_latency: 0.0,
+            smoother_pose_std_xy: 0.01,
+            smoother_pose_std_theta: 0.005,
+            smoother_odom_std_xy: 0.01,
+            smoother_odom_std_theta: 0.0175,
         }
     }
 }
@@ -206,6 +223,10 @@ impl SlamConfig {
         positive("observation_gain", self.observation_gain)?;
         positive("linear_step", self.linear_step)?;
         positive("angular_step", self.angular_step)?;
+        positive("smoother_pose_std_xy", self.smoother_pose_std_xy)?;
+        positive("smoother_pose_std_theta", self.smoother_pose_std_theta)?;
+        positive("smoother_odom_std_xy", self.smoother_odom_std_xy)?;
+        positive("smoother_odom_std_theta", self.smoother_odom_std_theta)?;
         if !self.min_score.is_finite() {
             return Err(SlamError::config("min_score must be finite"));
         }
@@ -222,6 +243,7 @@ impl SlamConfig {
             ("sample_step_xy", self.sample_step_xy),
             ("sample_range_theta", self.sample_range_theta),
             ("sample_step_theta", self.sample_step_theta),
+            ("scan_latency", self.scan_latency),
         ] {
             non_negative(n, v)?;
         }

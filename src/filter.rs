@@ -14,6 +14,7 @@ use crate::config::{Method, SlamConfig};
 use crate::error::SlamError;
 use crate::grid::OccupancyGrid;
 use crate::laser::{LaserGeometry, PreparedScan};
+use crate::latency::OdometryDelay;
 use crate::likelihood::{BeamEvaluation, BeamModel, BeamModelParams};
 use crate::motion_model::OdometryMotionModel;
 use crate::pose::Pose2;
@@ -21,6 +22,7 @@ use crate::proposal::{fuse_samples, SampleGrid};
 use crate::resampling::{effective_sample_size, resample, sample_variance, Resampler};
 use crate::rng::Rng;
 use crate::scan_matcher::{evaluate_robot_pose, match_scan, MatcherParams};
+use crate::smoother::{smooth, SmootherNoise};
 use crate::trajectory::{fill_steps, Between, ParticlePath};
 
 /// One hypothesis: a pose, a weight, its own (shared-tile) map and its path.
@@ -107,6 +109,8 @@ pub struct SlamFilter {
     processed_count: u64,
     /// Odometry path length (m) and summed |rotation| (rad) since the last processed scan.
     travel_since_update: (f64, f64),
+    /// The odometry at each scan's acquisition time (`config.scan_latency`).
+    delay: OdometryDelay,
     diagnostics: StepDiagnostics,
 }
 
@@ -191,6 +195,7 @@ impl SlamFilter {
                 path: ParticlePath::default(),
             })
             .collect();
+        let delay = OdometryDelay::new(config.scan_latency);
         Ok(Self {
             config,
             laser,
@@ -206,6 +211,7 @@ impl SlamFilter {
             last_processed: None,
             processed_count: 0,
             travel_since_update: (0.0, 0.0),
+            delay,
             diagnostics: StepDiagnostics::default(),
         })
     }
@@ -333,9 +339,12 @@ impl SlamFilter {
     }
 
     /// Processes one scan and odometry pose; returns the best particle's pose (map frame).
+    /// With a `scan_latency`, the odometry used (and recorded) is that at the scan's
+    /// acquisition time, interpolated from this and earlier steps' readings.
     pub fn step(&mut self, ranges: &[f64], odom: Pose2, stamp: f64) -> Result<Pose2, SlamError> {
         self.validate_step(ranges.len(), &odom, stamp)?;
         let started = Instant::now();
+        let odom = self.delay.at_scan(stamp, odom);
         let index = self.steps.len();
         let travel = match self.steps.last() {
             Some(prev) => {
@@ -551,11 +560,10 @@ impl SlamFilter {
         self.particles = next;
     }
 
-    /// `(stamp, pose)` of every step for the best particle's path: processed steps take the
-    /// particle's pose; the others are interpolated between the processed ones around them
-    /// ([`Between::Interpolated`]).
+    /// `(stamp, pose)` of every step for the best particle's path, interpolated between the
+    /// processed steps and smoothed against odometry ([`Between::Smoothed`]).
     pub fn trajectory(&self) -> Vec<(f64, Pose2)> {
-        self.trajectory_of(self.best_index(), Between::Interpolated)
+        self.trajectory_of(self.best_index(), Between::Smoothed)
     }
 
     /// Like [`trajectory`](Self::trajectory), for particle `i`, with the unprocessed steps
@@ -574,7 +582,22 @@ impl SlamFilter {
         } else {
             1.0
         };
-        let poses = fill_steps(&at, &odom, &stamps, metres_per_radian, between);
+        let fill = match between {
+            Between::Smoothed => Between::Interpolated,
+            other => other,
+        };
+        let mut poses = fill_steps(&at, &odom, &stamps, metres_per_radian, fill);
+        if between == Between::Smoothed {
+            let c = &self.config;
+            let noise = SmootherNoise {
+                pose_std_xy: c.smoother_pose_std_xy,
+                pose_std_theta: c.smoother_pose_std_theta,
+                odom_std_xy: c.smoother_odom_std_xy,
+                odom_std_theta: c.smoother_odom_std_theta,
+                metres_per_radian,
+            };
+            poses = smooth(&at, &odom, &poses, &noise);
+        }
         stamps.into_iter().zip(poses).collect()
     }
 

@@ -2,10 +2,10 @@
 //! filter. The core owes nothing to Python; the `python` feature adds the pyo3 bindings.
 //!
 //! One concept per module: [`pose`] (planar poses, the one angle wrap), [`laser`] (beam
-//! geometry, prepared scans), [`grid`] (copy-on-write tiled occupancy grid), [`likelihood`]
+//! geometry, prepared scans), [`latency`] (odometry at the scan's acquisition time), [`grid`] (copy-on-write tiled occupancy grid), [`likelihood`]
 //! (beam-endpoint model), [`scan_matcher`] (hill climbing), [`motion_model`] (odometry model),
 //! [`proposal`] (fused K-sample proposal and weight), [`resampling`], [`trajectory`]
-//! (shared particle paths), [`config`] and [`filter`] (the three filters); [`synthetic`] holds
+//! (shared particle paths), [`smoother`] (the output trajectory's least-squares smoothing), [`config`] and [`filter`] (the three filters); [`synthetic`] holds
 //! the segment worlds the tests and benchmarks drive through.
 
 pub mod config;
@@ -13,6 +13,7 @@ pub mod error;
 pub mod filter;
 pub mod grid;
 pub mod laser;
+pub mod latency;
 pub mod likelihood;
 pub mod motion_model;
 pub mod pose;
@@ -20,6 +21,7 @@ pub mod proposal;
 pub mod resampling;
 pub mod rng;
 pub mod scan_matcher;
+pub mod smoother;
 pub mod synthetic;
 pub mod trajectory;
 

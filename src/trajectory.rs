@@ -58,6 +58,10 @@ pub enum Between {
     /// the next one in proportion to the motion between them, so the correction a processed
     /// scan makes is spread over the motion that accumulated it, not put on its last step.
     Interpolated,
+    /// [`Interpolated`](Self::Interpolated), then smoothed by least squares over odometry and
+    /// the processed poses ([`crate::smoother`]): processed poses move too, by about their
+    /// own error.
+    Smoothed,
 }
 
 /// The pose of every step. `processed[i]` is the particle's pose at processed step `i`

@@ -89,21 +89,43 @@ def test_map_walls_where_the_room_is(runs):
 
 def test_trajectory_covers_every_step_and_interpolates_unprocessed_ones(runs):
     slam, truth, odom = runs["gmapping"]
-    traj = slam.trajectory()
-    forward = slam.trajectory(forward=True)
+    interp = slam.trajectory(between="interpolated")
+    forward = slam.trajectory(between="forward")
     assert slam.steps == len(truth)
     assert 0 < slam.processed_scans < slam.steps
-    np.testing.assert_allclose(traj[:, 0], 0.2 * np.arange(len(truth)))
+    np.testing.assert_allclose(interp[:, 0], 0.2 * np.arange(len(truth)))
     # The last step's pose is what step() returned, in both versions.
-    assert tuple(traj[-1, 1:]) == pytest.approx(tuple(slam.pose))
+    assert tuple(interp[-1, 1:]) == pytest.approx(tuple(slam.pose))
     assert tuple(forward[-1, 1:]) == pytest.approx(tuple(slam.pose))
     # Processed steps agree; the steps between them differ, and the interpolated ones are
     # closer to the true poses than odometry from the last processed pose.
-    same = np.all(np.abs(traj[:, 1:] - forward[:, 1:]) < 1e-12, axis=1)
+    same = np.all(np.abs(interp[:, 1:] - forward[:, 1:]) < 1e-12, axis=1)
     assert slam.processed_scans <= same.sum() < slam.steps
-    err_interp = _position_errors(traj[~same, 1:], truth[~same])
+    err_interp = _position_errors(interp[~same, 1:], truth[~same])
     err_forward = _position_errors(forward[~same, 1:], truth[~same])
     assert err_interp.mean() < err_forward.mean()
+
+
+def test_smoothed_trajectory_is_closer_to_the_truth(runs):
+    slam, truth, _ = runs["fusion"]
+    smoothed = slam.trajectory()
+    np.testing.assert_array_equal(smoothed, slam.trajectory(between="smoothed"))
+    interp = slam.trajectory(between="interpolated")
+    assert smoothed.shape == interp.shape
+    np.testing.assert_array_equal(smoothed[:, 0], interp[:, 0])
+    # Every step moves a little (the processed ones too), none by much.
+    moved = _position_errors(smoothed[:, 1:], interp[:, 1:])
+    assert moved.max() < 0.05
+    assert np.mean(moved > 1e-6) > 0.5
+    err_smoothed = _position_errors(smoothed[:, 1:], truth)
+    err_interp = _position_errors(interp[:, 1:], truth)
+    assert err_smoothed.mean() < err_interp.mean()
+
+
+def test_unknown_trajectory_mode_is_refused(runs):
+    slam, _, _ = runs["fusion"]
+    with pytest.raises(ValueError, match="between must be one of"):
+        slam.trajectory(between="spline")  # type: ignore[arg-type]
 
 
 def test_diagnostics_and_particles(runs):

@@ -23,8 +23,11 @@ class Filter:
     ) -> tuple[float, float, float]:
         """Processes one scan; returns the best pose (x m, y m, theta rad). Releases the GIL."""
     def validate_step(self, count: int, odom: tuple[float, float, float], stamp: float) -> None: ...
-    def trajectory(self, particle: int | None, forward: bool = False) -> npt.NDArray[np.float64]:
-        """(n, 4): stamp s, x m, y m, theta rad; unprocessed steps interpolated unless forward."""
+    def trajectory(
+        self, particle: int | None, between: str = "smoothed"
+    ) -> npt.NDArray[np.float64]:
+        """(n, 4): stamp s, x m, y m, theta rad; ``between``: "smoothed", "interpolated" or
+        "forward"."""
     def map(
         self,
     ) -> tuple[npt.NDArray[np.int8], npt.NDArray[np.float32], float, float, float]:

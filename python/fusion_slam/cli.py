@@ -66,6 +66,21 @@ def _whole_number(minimum: int) -> Callable[[str], int]:
     return parse
 
 
+def _latency(text: str) -> float | str:
+    """An argparse type: ``auto`` or a number of seconds >= 0."""
+    if text == "auto":
+        return text
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected 'auto' or a number of seconds, got {text!r}"
+        ) from None
+    if not (math.isfinite(value) and value >= 0):
+        raise argparse.ArgumentTypeError(f"must be a number of seconds >= 0, got {text}")
+    return value
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -211,6 +226,16 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
         help="a CARMEN log's scan odometry: interpolated at each scan's stamp between the ODOM "
         "readings around it, or as the scan line carries it (the last ODOM reading); auto "
         "interpolates when the log's stamps never go backwards (default: auto)",
+    )
+    g.add_argument(
+        "--scan-latency",
+        metavar="SECONDS|auto",
+        type=_latency,
+        default="auto",
+        help="seconds between a scan's acquisition and its stamp (odometry is taken that much "
+        "earlier); auto estimates it from the log by comparing scan-matched and odometry "
+        "heading changes, unless --set scan_latency=... gives it (default: auto; the "
+        "simulator's is 0)",
     )
     g.add_argument("--no-figure", action="store_true", help="do not draw the PNG figure(s)")
 
@@ -366,6 +391,7 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "scan_topic": getattr(args, "scan_topic", None),
         "odom_topic": getattr(args, "odom_topic", None),
         "carmen_odometry": args.carmen_odometry,
+        "scan_latency": args.scan_latency,
         "progress": _progress_wanted(args),
     }
 

@@ -123,6 +123,22 @@ class SlamConfig:
     """F3: adaptive resampling with the low-variance resampler (off: multinomial resampling at
     every processed scan)."""
 
+    scan_latency: float = 0.0
+    """Seconds (>= 0) between a scan's acquisition and its stamp: the odometry used for a scan
+    is interpolated at ``stamp - scan_latency`` from the readings of this and earlier steps.
+    ``fusion-slam run`` estimates it from the log unless told (``--scan-latency``); see
+    :func:`fusion_slam.latency.estimate_scan_latency`."""
+    smoother_pose_std_xy: float = 0.01
+    """Trajectory smoother (:meth:`FusionSlam.trajectory`): standard deviation of a processed
+    pose's x and y, metres (the fused proposal's sample grid half-width)."""
+    smoother_pose_std_theta: float = 0.005
+    """Trajectory smoother: standard deviation of a processed pose's heading, radians."""
+    smoother_odom_std_xy: float = 0.01
+    """Trajectory smoother: odometry's translational error, metres per √(metre of motion), motion
+    being path length plus rotation at ``linear_update / angular_update`` metres per radian."""
+    smoother_odom_std_theta: float = 0.0175
+    """Trajectory smoother: odometry's heading error, radians per √(metre of motion)."""
+
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
@@ -159,6 +175,10 @@ class SlamConfig:
             "angular_step",
             "motion_min_std_xy",
             "motion_min_std_theta",
+            "smoother_pose_std_xy",
+            "smoother_pose_std_theta",
+            "smoother_odom_std_xy",
+            "smoother_odom_std_theta",
         )
         for name in positive:
             if getattr(self, name) <= 0.0:
@@ -176,6 +196,7 @@ class SlamConfig:
             "sample_step_xy",
             "sample_range_theta",
             "sample_step_theta",
+            "scan_latency",
         )
         for name in non_negative:
             if getattr(self, name) < 0.0:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Literal, NamedTuple, get_args
 
 import numpy as np
 
@@ -14,7 +14,11 @@ from fusion_slam.config import SlamConfig
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
 
-__all__ = ["FusionSlam", "Pose", "Diagnostics", "ParticleSet"]
+__all__ = ["FusionSlam", "Pose", "Diagnostics", "ParticleSet", "TrajectoryMode", "TRAJECTORY_MODES"]
+
+TrajectoryMode = Literal["smoothed", "interpolated", "forward"]
+"""How :meth:`FusionSlam.trajectory` fills the steps (see there)."""
+TRAJECTORY_MODES: tuple[str, ...] = get_args(TrajectoryMode)
 
 
 class Pose(NamedTuple):
@@ -209,18 +213,31 @@ class FusionSlam:
         data, prob, res, ox, oy = self._core.map()
         return OccupancyGrid(data, res, (ox, oy, 0.0), probabilities=prob)
 
-    def trajectory(self, particle: int | None = None, *, forward: bool = False) -> np.ndarray:
+    def trajectory(
+        self, particle: int | None = None, *, between: TrajectoryMode = "smoothed"
+    ) -> np.ndarray:
         """(n, 4) array of stamp s, x m, y m, theta rad for every step so far, along the current
         best particle's path (or particle ``particle``'s).
 
-        A step the filter did not process (the update gate held it back) gets the odometry
-        from the processed steps around it, with the correction the next processed scan made
-        (its map pose against its odometry) spread over the motion in between, in proportion
-        to path length plus rotation (rotation counted at ``linear_update / angular_update``
-        metres per radian). Steps after the last processed one, and every step with
-        ``forward=True``, follow odometry from the last processed pose: what the filter knew
-        at the time, as :meth:`step` returned it."""
-        return self._core.trajectory(particle, forward)
+        ``between`` says what the steps get, in particular those the filter did not process
+        (the update gate held them back):
+
+        - ``"forward"``: odometry from the last processed pose, what the filter knew at the
+          time (what :meth:`step` returned); processed steps keep the filter's pose.
+        - ``"interpolated"``: odometry from the processed steps around it, with the correction
+          the next processed scan made (its map pose against its odometry) spread over the
+          motion in between, in proportion to path length plus rotation (rotation counted at
+          ``linear_update / angular_update`` metres per radian). Steps after the last processed
+          one follow odometry.
+        - ``"smoothed"`` (the default): the interpolated trajectory, then the least-squares
+          fit of every step to odometry and to the processed poses (which move too, by about
+          their own error), with the noise given by the ``smoother_*`` fields of
+          :class:`SlamConfig`. Odometry is precise over short stretches and the processed
+          poses over long ones; the fit keeps both.
+        """
+        if between not in TRAJECTORY_MODES:
+            raise ValueError(f"between must be one of {TRAJECTORY_MODES}, got {between!r}")
+        return self._core.trajectory(particle, between)
 
     def particles(self) -> ParticleSet:
         """The particles' current poses and normalised weights."""

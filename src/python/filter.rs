@@ -97,6 +97,11 @@ fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<SlamConfig> {
                     "sample_step_xy" => &mut c.sample_step_xy,
                     "sample_range_theta" => &mut c.sample_range_theta,
                     "sample_step_theta" => &mut c.sample_step_theta,
+                    "scan_latency" => &mut c.scan_latency,
+                    "smoother_pose_std_xy" => &mut c.smoother_pose_std_xy,
+                    "smoother_pose_std_theta" => &mut c.smoother_pose_std_theta,
+                    "smoother_odom_std_xy" => &mut c.smoother_odom_std_xy,
+                    "smoother_odom_std_theta" => &mut c.smoother_odom_std_theta,
                     _ => {
                         return Err(PyValueError::new_err(format!(
                             "unknown configuration key {key:?}"
@@ -182,18 +187,23 @@ impl PyFilter {
     }
 
     /// (n, 4) array: stamp s, x m, y m, theta rad of the best particle (or `particle`) for
-    /// every step; unprocessed steps interpolated between processed ones unless `forward`.
-    #[pyo3(signature = (particle, forward=false))]
+    /// every step; `between` is "smoothed", "interpolated" or "forward".
+    #[pyo3(signature = (particle, between="smoothed"))]
     fn trajectory<'py>(
         &self,
         py: Python<'py>,
         particle: Option<usize>,
-        forward: bool,
+        between: &str,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let between = if forward {
-            Between::Forward
-        } else {
-            Between::Interpolated
+        let between = match between {
+            "smoothed" => Between::Smoothed,
+            "interpolated" => Between::Interpolated,
+            "forward" => Between::Forward,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "between must be \"smoothed\", \"interpolated\" or \"forward\", got {other:?}"
+                )))
+            }
         };
         let i = match particle {
             None => self.inner.best_index(),

@@ -70,6 +70,8 @@ def summary_dict(result: PipelineResult) -> dict[str, Any]:
         "map_memory_mb": result.map_memory_mb,
         "map_cells": [result.grid.width, result.grid.height],
         "diagnostics": result.diagnostics.summary(),
+        "scan_latency_s": result.config.scan_latency,
+        "scan_latency_estimate": _latency_dict(result),
     }
     summary.update(metrics_dict(result.metrics))
     summary.update(metrics_dict(result.odometry_metrics, prefix="odometry_"))
@@ -77,6 +79,23 @@ def summary_dict(result: PipelineResult) -> dict[str, Any]:
         summary["map_accuracy"] = map_accuracy_dict(result.map_accuracy)
     summary["config"] = result.config.to_dict()
     return jsonable(summary)
+
+
+def _latency_dict(result: PipelineResult) -> dict[str, Any] | None:
+    """The scan latency estimate the run used, or ``None`` when the latency was given."""
+    e = result.latency_estimate
+    if e is None:
+        return None
+    best = float(np.min(e.disagreement)) if e.disagreement.size else None
+    return {
+        "seconds": e.seconds,
+        "scan_pairs": e.pairs,
+        "reason_zero": e.reason or None,
+        "heading_disagreement_at_0_deg": (
+            math.degrees(float(e.disagreement[0])) if e.disagreement.size else None
+        ),
+        "heading_disagreement_min_deg": None if best is None else math.degrees(best),
+    }
 
 
 def write_summary(path: str | os.PathLike[str], summary: dict[str, Any]) -> Path:

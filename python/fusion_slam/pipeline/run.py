@@ -15,6 +15,7 @@ from fusion_slam.config import SlamConfig
 from fusion_slam.eval import MapAccuracy, Relations, read_relations
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.io.carmen import monotone_stamps
+from fusion_slam.latency import LatencyEstimate, estimate_scan_latency
 from fusion_slam.pipeline.config_file import build_config
 from fusion_slam.pipeline.diagnostics import DiagnosticsLog
 from fusion_slam.pipeline.errors import InputError
@@ -28,7 +29,14 @@ from fusion_slam.pipeline.metrics import (
 from fusion_slam.pipeline.sources import Source, open_source
 from fusion_slam.slam import FusionSlam
 
-__all__ = ["PipelineResult", "run_pipeline", "run_filter", "load_relations", "peak_rss_mb"]
+__all__ = [
+    "PipelineResult",
+    "run_pipeline",
+    "run_filter",
+    "load_relations",
+    "peak_rss_mb",
+    "resolve_scan_latency",
+]
 
 
 def peak_rss_mb() -> float:
@@ -59,6 +67,8 @@ class PipelineResult:
         odometry_metrics: the raw odometry's scores, for comparison.
         map_accuracy: the map's accuracy against the true geometry (simulator), or ``None``.
         true_grid: the true occupancy grid at the map's resolution (simulator), or ``None``.
+        latency_estimate: the scan latency estimate the run used (``config.scan_latency``),
+            or ``None`` when the latency was given or known.
     """
 
     source: Source
@@ -76,6 +86,7 @@ class PipelineResult:
     odometry_metrics: TrajectoryMetrics
     map_accuracy: MapAccuracy | None = None
     true_grid: OccupancyGrid | None = None
+    latency_estimate: LatencyEstimate | None = None
 
     @property
     def scans(self) -> int:
@@ -108,6 +119,37 @@ def load_relations(path: str | os.PathLike[str]) -> Relations:
         raise InputError(f"relations file not found: {path}") from None
     except (OSError, UnicodeDecodeError, ValueError) as exc:
         raise InputError(f"cannot read relations file {path}: {exc}") from None
+
+
+def resolve_scan_latency(
+    source: Source, config: SlamConfig, scan_latency: float | str = "auto"
+) -> tuple[float, LatencyEstimate | None]:
+    """The scan latency (seconds) to run ``source`` with, and the estimate it came from.
+
+    A number is used as given. ``"auto"`` takes ``config.scan_latency`` when it is set (> 0),
+    else the latency the source knows (the simulator's is 0), else estimates it from the scans
+    with :func:`~fusion_slam.latency.estimate_scan_latency` (once per source and settings).
+    """
+    if not isinstance(scan_latency, str):
+        value = float(scan_latency)
+        if not (np.isfinite(value) and value >= 0.0):
+            raise InputError(f"scan latency must be a number of seconds >= 0, got {value}")
+        return value, None
+    if scan_latency != "auto":
+        raise InputError(
+            f"scan latency must be 'auto' or a number of seconds, got {scan_latency!r}"
+        )
+    if config.scan_latency > 0.0:
+        return config.scan_latency, None
+    if source.scan_latency is not None:
+        return source.scan_latency, None
+    settings = config.replace(method="gmapping", particles=1, seed=0, threads=1)
+    key = tuple(sorted(settings.to_dict().items()))
+    estimate = source.latency_estimates.get(key)
+    if estimate is None:
+        estimate = estimate_scan_latency(source.scans, source.laser, config=config)
+        source.latency_estimates[key] = estimate
+    return estimate.seconds, estimate
 
 
 def run_filter(
@@ -166,6 +208,7 @@ def run_pipeline(
     scan_topic: str | None = None,
     odom_topic: str | None = None,
     carmen_odometry: str = "auto",
+    scan_latency: float | str = "auto",
     progress: bool = False,
 ) -> PipelineResult:
     """Run SLAM over an input and score it against whatever ground truth it has.
@@ -189,6 +232,8 @@ def run_pipeline(
         scan_topic, odom_topic: a bag's LaserScan and Odometry topics (``None``: the only one).
         carmen_odometry: a CARMEN log's scan odometry: ``auto``, ``interpolate`` or
             ``as_logged`` (see :func:`fusion_slam.io.read_carmen`).
+        scan_latency: seconds between a scan's acquisition and its stamp, or ``"auto"``
+            (see :func:`resolve_scan_latency`); the run's ``config.scan_latency``.
         progress: show a progress bar (tqdm, on stderr).
 
     Raises:
@@ -218,6 +263,8 @@ def run_pipeline(
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part
+    latency, latency_estimate = resolve_scan_latency(source, config, scan_latency)
+    config = config.replace(scan_latency=latency)
     slam, log, wall = run_filter(source, config, progress=progress, label=label)
     poses = np.ascontiguousarray(slam.trajectory()[:, 1:4])
     start = source.truth[0] if source.truth is not None else source.scan_odometry[0]
@@ -257,4 +304,5 @@ def run_pipeline(
         odometry_metrics=odometry_metrics,
         map_accuracy=accuracy,
         true_grid=true_grid,
+        latency_estimate=latency_estimate,
     )

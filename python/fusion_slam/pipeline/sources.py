@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -24,6 +24,7 @@ import numpy as np
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.io.records import LaserScanRecord
 from fusion_slam.laser import LaserSpec
+from fusion_slam.latency import LatencyEstimate
 from fusion_slam.pipeline.errors import InputError
 
 __all__ = ["Source", "SourceKind", "open_source", "SIM_PREFIX", "BAG_SUFFIXES"]
@@ -54,6 +55,8 @@ class Source:
         surface_distance: exact distance (m) from world points (k, 2) to the true surface
             (simulator only), else ``None``.
         description: one line saying what was read.
+        scan_latency: the scans' latency when the source knows it (seconds; the simulator
+            stamps each scan when it is taken: 0), else ``None`` (estimate it).
     """
 
     name: str
@@ -65,6 +68,11 @@ class Source:
     true_grid_at: Callable[[float], OccupancyGrid] | None = None
     surface_distance: Callable[[np.ndarray], np.ndarray] | None = None
     description: str = ""
+    scan_latency: float | None = None
+    latency_estimates: dict[tuple[Any, ...], LatencyEstimate] = field(
+        default_factory=dict, repr=False, compare=False
+    )
+    """Estimates already made for this source, by the scan-matching settings used."""
 
     @property
     def stamps(self) -> np.ndarray:
@@ -199,6 +207,7 @@ def _open_sim(world: str, name: str, *, seed: int, duration: float | None, route
             f"simulated {world}, route {route!r}, seed {seed}: {len(scans)} scans over "
             f"{scans[-1].stamp - scans[0].stamp:.1f} s"
         ),
+        scan_latency=0.0,
     )
 
 
