@@ -272,6 +272,8 @@ MISTAKES = [
     ["run", "{log}", "--config", "{root}/missing.yaml"],
     ["run", "{log}", "--set", "resolution=-1"],
     ["run", "{log}", "--set", "warp=1"],
+    ["run", "{log}", "--scan-latency", "soon"],
+    ["run", "{log}", "--scan-latency", "-0.1"],
     ["run", "{log}", "--relations", "{root}/missing.relations"],
     ["run", "{log}", "--relations", "{root}/notes.txt"],
     ["run", "{log}", "--relations", "{root}/other.relations"],

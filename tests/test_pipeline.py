@@ -199,6 +199,24 @@ def excerpt_run(intel_excerpt):
     return run_pipeline(str(log), method="gmapping", particles=8, relations=relations)
 
 
+def test_log_latency_is_estimated_unless_given(excerpt_run, intel_excerpt):
+    # "auto": estimated from the log (intel's scans show none), and reported.
+    e = excerpt_run.latency_estimate
+    assert e is not None and excerpt_run.config.scan_latency == e.seconds
+    assert e.pairs > 0 and e.lags.shape == e.disagreement.shape
+    # Cached per source and settings: a second method on the same source reuses it.
+    again = run_pipeline(excerpt_run.source, method="rbpf", particles=2)
+    assert again.latency_estimate is e
+    # Given: used as is, no estimate; --set scan_latency counts as given.
+    log, _ = intel_excerpt
+    given = run_pipeline(str(log), method="rbpf", particles=2, scan_latency=0.07)
+    assert given.config.scan_latency == 0.07 and given.latency_estimate is None
+    preset = run_pipeline(str(log), method="rbpf", particles=2, overrides={"scan_latency": 0.04})
+    assert preset.config.scan_latency == 0.04 and preset.latency_estimate is None
+    with pytest.raises(InputError, match="scan latency"):
+        run_pipeline(str(log), method="rbpf", particles=2, scan_latency="later")
+
+
 def test_run_on_log_excerpt(excerpt_run, intel_excerpt):
     log, relations_file = intel_excerpt
     r = excerpt_run
@@ -239,6 +257,9 @@ def test_outputs_parse(excerpt_run, tmp_path):
         assert key in summary, key
     assert summary["method"] == "gmapping" and summary["particles"] == 8
     assert summary["scans"] == EXCERPT_SCANS
+    estimate = excerpt_run.latency_estimate
+    assert summary["scan_latency_s"] == summary["config"]["scan_latency"] == estimate.seconds
+    assert summary["scan_latency_estimate"]["scan_pairs"] == estimate.pairs
     assert summary["relations"]["translational_m"]["mean"] == pytest.approx(
         excerpt_run.metrics.relations.translational.mean
     )
@@ -273,6 +294,8 @@ def sim_run():
 
 def test_sim_run_has_ground_truth_metrics(sim_run, tmp_path):
     r = sim_run
+    # The simulator stamps each scan when it is taken: latency 0 s, nothing estimated.
+    assert r.config.scan_latency == 0.0 and r.latency_estimate is None
     assert r.source.kind == "sim" and r.source.truth is not None
     assert r.source.truth.shape == r.poses.shape
     assert r.source.stamps[-1] <= SIM_SECONDS + 1.0
