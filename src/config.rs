@@ -57,7 +57,8 @@ pub struct SlamConfig {
     pub likelihood_sigma: f64,
     /// Distance counted for a beam that matches nothing, metres.
     pub unmatched_distance: f64,
-    /// Weight increments are divided by this [ogain].
+    /// Weight increments are divided by this times the number of particles, as slam_gmapping
+    /// does [ogain].
     pub observation_gain: f64,
     /// Beams skipped between used beams in the likelihood [lskip].
     pub beam_skip: usize,
@@ -139,8 +140,8 @@ impl Default for SlamConfig {
             kernel_size: 1,
             score_sigma: 0.05,
             likelihood_sigma: 0.075,
-            unmatched_distance: 0.2,
-            observation_gain: 3.0,
+            unmatched_distance: 0.7071,
+            observation_gain: 1.5,
             beam_skip: 0,
             linear_step: 0.05,
             angular_step: 0.05,

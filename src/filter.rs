@@ -410,7 +410,8 @@ impl SlamFilter {
         rng: &mut Rng,
     ) -> ProposalOutcome {
         let offset = &self.laser.offset;
-        let gain = 1.0 / self.config.observation_gain;
+        // slam_gmapping's tempering: log-likelihoods over ogain × particles.
+        let gain = 1.0 / (self.config.observation_gain * self.particles.len() as f64);
         let predicted = self.motion.sample(&particle.pose, u, rng);
         if self.config.method == Method::Rbpf {
             let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &predicted);
