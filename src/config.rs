@@ -141,7 +141,7 @@ impl Default for SlamConfig {
             score_sigma: 0.05,
             likelihood_sigma: 0.075,
             unmatched_distance: 0.7071,
-            observation_gain: 1.5,
+            observation_gain: 1.0,
             beam_skip: 0,
             linear_step: 0.05,
             angular_step: 0.05,
