@@ -140,6 +140,8 @@ impl Default for SlamConfig {
             kernel_size: 1,
             score_sigma: 0.05,
             likelihood_sigma: 0.075,
+            // GMapping's nullLikelihood (-0.5 / lsigma) to four digits, the value benchmarked.
+            #[allow(clippy::approx_constant)]
             unmatched_distance: 0.7071,
             observation_gain: 1.0,
             beam_skip: 0,
