@@ -24,6 +24,7 @@ from fusion_slam.pipeline import (
     run_pipeline,
 )
 from fusion_slam.pipeline.metrics import relations_within
+from fusion_slam.pipeline.report import run_rows
 
 DATA = RADISH
 INTEL = DATA / "intel.clf.bz2"
@@ -204,6 +205,8 @@ def test_log_latency_is_estimated_unless_given(excerpt_run, intel_excerpt):
     e = excerpt_run.latency_estimate
     assert e is not None and excerpt_run.config.scan_latency == e.seconds
     assert e.pairs > 0 and e.lags.shape == e.disagreement.shape
+    row = dict(run_rows(excerpt_run))["scan latency"]
+    assert row.startswith(f"{e.seconds:.3f} s, estimated" if not e.reason else "0 s, estimated")
     # Cached per source and settings: a second method on the same source reuses it.
     again = run_pipeline(excerpt_run.source, method="rbpf", particles=2)
     assert again.latency_estimate is e

@@ -60,15 +60,19 @@ class LatencyEstimate:
     pairs: int
     reason: str = ""
 
-    def __str__(self) -> str:
+    def describe(self) -> str:
+        """The evidence in words: the heading disagreement at 0 s and at the estimate."""
         if self.reason:
-            return f"scan latency 0 s ({self.reason})"
+            return self.reason
         at0 = float(self.disagreement[0]) if self.disagreement.size else float("nan")
         best = float(np.min(self.disagreement)) if self.disagreement.size else float("nan")
         return (
-            f"scan latency {self.seconds:.3f} s (heading disagreement {math.degrees(at0):.2f}° "
-            f"at 0 s, {math.degrees(best):.2f}° at the estimate; {self.pairs} scan pairs)"
+            f"heading disagreement {math.degrees(at0):.2f}° at 0 s, {math.degrees(best):.2f}° "
+            f"at the estimate; {self.pairs} scan pairs"
         )
+
+    def __str__(self) -> str:
+        return f"scan latency {self.seconds:.3f} s ({self.describe()})"
 
 
 def estimate_scan_latency(

@@ -184,7 +184,9 @@ def _latency_line(result: PipelineResult) -> str:
     e = result.latency_estimate
     if e is None:
         return f"{result.config.scan_latency:.3f} s"
-    return f"{e} (estimated)"
+    if e.reason:
+        return f"0 s, estimated ({e.reason})"
+    return f"{e.seconds:.3f} s, estimated ({e.describe()})"
 
 
 def _filter_line(d: dict[str, float | int | None]) -> str:
