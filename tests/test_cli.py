@@ -144,6 +144,9 @@ def test_compare_writes_table_and_figure(capsys, intel_excerpt, tmp_path):  # no
     runs = json.loads((tmp_path / "compare.json").read_text())["runs"]
     assert [r["method"] for r in runs] == ["rbpf", "gmapping", "fusion"]
     assert all(set(SUMMARY_KEYS) <= set(r) for r in runs)
+    # One latency estimate for the input, shown on stdout and in compare.md, used by all.
+    assert "scan latency" in out and "scan latency" in table
+    assert len({r["scan_latency_s"] for r in runs}) == 1
     assert (tmp_path / "compare.png").read_bytes()[:4] == b"\x89PNG"
     for method in ("rbpf", "gmapping", "fusion"):
         assert (tmp_path / method / "summary.json").exists()
@@ -273,6 +276,7 @@ MISTAKES = [
     ["run", "{log}", "--set", "resolution=-1"],
     ["run", "{log}", "--set", "warp=1"],
     ["run", "{log}", "--scan-latency", "soon"],
+    ["run", "{log}", "--set", "method=rbpf"],
     ["run", "{log}", "--scan-latency", "-0.1"],
     ["run", "{log}", "--relations", "{root}/missing.relations"],
     ["run", "{log}", "--relations", "{root}/notes.txt"],

@@ -200,7 +200,7 @@ def excerpt_run(intel_excerpt):
     return run_pipeline(str(log), method="gmapping", particles=8, relations=relations)
 
 
-def test_log_latency_is_estimated_unless_given(excerpt_run, intel_excerpt):
+def test_log_latency_is_estimated_unless_given(excerpt_run, intel_excerpt, tmp_path):
     # "auto": estimated from the log (intel's scans show none), and reported.
     e = excerpt_run.latency_estimate
     assert e is not None and excerpt_run.config.scan_latency == e.seconds
@@ -216,6 +216,18 @@ def test_log_latency_is_estimated_unless_given(excerpt_run, intel_excerpt):
     assert given.config.scan_latency == 0.07 and given.latency_estimate is None
     preset = run_pipeline(str(log), method="rbpf", particles=2, overrides={"scan_latency": 0.04})
     assert preset.config.scan_latency == 0.04 and preset.latency_estimate is None
+    # An override wins over the explicit argument, and 0 counts as given.
+    zero = run_pipeline(
+        str(log), method="rbpf", particles=2, scan_latency=0.07, overrides={"scan_latency": 0.0}
+    )
+    assert zero.config.scan_latency == 0.0 and zero.latency_estimate is None
+    # A config file's value is used under "auto", and loses to an explicit number.
+    cfg = tmp_path / "latency.yaml"
+    cfg.write_text("scan_latency: 0.0\nparticles: 2\n")
+    from_file = run_pipeline(str(log), method="rbpf", config_file=cfg)
+    assert from_file.config.scan_latency == 0.0 and from_file.latency_estimate is None
+    beaten = run_pipeline(str(log), method="rbpf", config_file=cfg, scan_latency=0.03)
+    assert beaten.config.scan_latency == 0.03
     with pytest.raises(InputError, match="scan latency"):
         run_pipeline(str(log), method="rbpf", particles=2, scan_latency="later")
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 import time
 import warnings
@@ -29,7 +30,14 @@ from fusion_slam.pipeline import (
     open_source,
     run_pipeline,
 )
-from fusion_slam.pipeline.report import format_table, metric_rows, number, result_table, run_rows
+from fusion_slam.pipeline.report import (
+    format_table,
+    latency_line,
+    metric_rows,
+    number,
+    result_table,
+    run_rows,
+)
 
 __all__ = ["main", "DEMO_WORLD", "DEMO_PARTICLES"]
 
@@ -94,9 +102,11 @@ def _positive_float(text: str) -> float:
 def _method_list(text: str) -> list[str]:
     methods = [m.strip() for m in text.split(",") if m.strip()]
     unknown = [m for m in methods if m not in METHODS]
-    if unknown or not methods:
+    if not methods:
+        raise argparse.ArgumentTypeError(f"no method given; choose from {', '.join(METHODS)}")
+    if unknown:
         raise argparse.ArgumentTypeError(
-            f"unknown method(s) {unknown or text!r}; choose from {', '.join(METHODS)}"
+            f"unknown method(s) {unknown}; choose from {', '.join(METHODS)}"
         )
     if len(set(methods)) != len(methods):
         raise argparse.ArgumentTypeError(f"a method is listed twice: {text!r}")
@@ -219,24 +229,24 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
             metavar="TOPIC",
             help="a bag's Odometry topic (default: the only one, else odom -> base on /tf)",
         )
-    g.add_argument(
-        "--carmen-odometry",
-        choices=ODOMETRY_MODES,
-        default="auto",
-        help="a CARMEN log's scan odometry: interpolated at each scan's stamp between the ODOM "
-        "readings around it, or as the scan line carries it (the last ODOM reading); auto "
-        "interpolates when the log's stamps never go backwards (default: auto)",
-    )
-    g.add_argument(
-        "--scan-latency",
-        metavar="SECONDS|auto",
-        type=_latency,
-        default="auto",
-        help="seconds between a scan's acquisition and its stamp (odometry is taken that much "
-        "earlier); auto estimates it from the log by comparing scan-matched and odometry "
-        "heading changes, unless --set scan_latency=... gives it (default: auto; the "
-        "simulator's is 0)",
-    )
+        g.add_argument(
+            "--carmen-odometry",
+            choices=ODOMETRY_MODES,
+            default="auto",
+            help="a CARMEN log's scan odometry: interpolated at each scan's stamp between the ODOM "
+            "readings around it, or as the scan line carries it (the last ODOM reading); auto "
+            "interpolates when the log's stamps never go backwards (default: auto)",
+        )
+        g.add_argument(
+            "--scan-latency",
+            metavar="SECONDS|auto",
+            type=_latency,
+            default="auto",
+            help="seconds between a scan's acquisition and its stamp (odometry is taken that much "
+            "earlier); auto: the config file's scan_latency if it sets one, else estimated from "
+            "the log by comparing scan-matched and odometry heading changes (the simulator's is "
+            "0); --set scan_latency=S wins over both (default: auto)",
+        )
     g.add_argument("--no-figure", action="store_true", help="do not draw the PNG figure(s)")
 
 
@@ -390,8 +400,8 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "sim_seed": args.sim_seed,
         "scan_topic": getattr(args, "scan_topic", None),
         "odom_topic": getattr(args, "odom_topic", None),
-        "carmen_odometry": args.carmen_odometry,
-        "scan_latency": args.scan_latency,
+        "carmen_odometry": getattr(args, "carmen_odometry", "auto"),
+        "scan_latency": getattr(args, "scan_latency", "auto"),
         "progress": _progress_wanted(args),
     }
 
@@ -413,8 +423,14 @@ def _open_input(spec: str, args: argparse.Namespace) -> Source:
         route=args.route,
         scan_topic=getattr(args, "scan_topic", None),
         odom_topic=getattr(args, "odom_topic", None),
-        carmen_odometry=args.carmen_odometry,
+        carmen_odometry=getattr(args, "carmen_odometry", "auto"),
     )
+
+
+def _check_out_dir(out: Path) -> None:
+    """Refuses an output path that is a file, before any long work."""
+    if out.exists() and not out.is_dir():
+        raise InputError(f"--out {out} is a file; give a directory (it is created if missing)")
 
 
 def _write(
@@ -422,6 +438,7 @@ def _write(
 ) -> dict[str, Path]:
     from fusion_slam.io.outputs import write_outputs
 
+    _check_out_dir(out)
     try:
         return write_outputs(result, out, figure=figure, files=files)
     except OSError as exc:
@@ -432,6 +449,7 @@ def _write(
 
 
 def _cmd_demo(args: argparse.Namespace) -> int:
+    _check_out_dir(Path(args.out))
     note = _Notes(not _progress_wanted(args))
     note(f"simulating {DEMO_WORLD} ...")
     start = time.perf_counter()
@@ -471,6 +489,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    _check_out_dir(Path(args.out))
     note = _Notes(not _progress_wanted(args))
     note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
     result = run_pipeline(
@@ -483,6 +502,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 
 def _cmd_compare(args: argparse.Namespace) -> int:
+    _check_out_dir(Path(args.out))
     from fusion_slam.pipeline.compare import comparison_rows, write_comparison
 
     note = _Notes(not _progress_wanted(args))
@@ -511,6 +531,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise InputError(f"cannot write the comparison into {out}: {exc.strerror or exc}") from None
     table = format_table(*comparison_rows(results))
+    print(f"scan latency {latency_line(results[0])}")
     print(table)
     print()
     names = ", ".join(p.name for p in written.values())
@@ -593,3 +614,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             print(f"{PROG}: interrupted", file=sys.stderr)
             return 130
+        except BrokenPipeError:
+            # The reader went away (e.g. `| head`): stop quietly, and keep Python's exit-time
+            # flush of stdout from failing again.
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+            return 1

@@ -222,8 +222,10 @@ class FusionSlam:
         ``between`` says what the steps get, in particular those the filter did not process
         (the update gate held them back):
 
-        - ``"forward"``: odometry from the last processed pose, what the filter knew at the
-          time (what :meth:`step` returned); processed steps keep the filter's pose.
+        - ``"forward"``: odometry from the lineage's last processed pose; processed steps keep
+          the filter's pose. (:meth:`step` returned this for the particle that was best at
+          the time; the lineage is today's best particle's, so with several particles the
+          two can differ.)
         - ``"interpolated"``: odometry from the processed steps around it, with the correction
           the next processed scan made (its map pose against its odometry) spread over the
           motion in between, in proportion to path length plus rotation (rotation counted at

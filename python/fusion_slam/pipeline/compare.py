@@ -9,7 +9,7 @@ from pathlib import Path
 
 from fusion_slam.eval import MapAccuracy
 from fusion_slam.pipeline.metrics import RPE_DELTA_M, TrajectoryMetrics
-from fusion_slam.pipeline.report import format_table, jsonable, mean_std, number
+from fusion_slam.pipeline.report import format_table, jsonable, latency_line, mean_std, number
 from fusion_slam.pipeline.run import PipelineResult
 
 __all__ = ["comparison_rows", "write_comparison"]
@@ -103,7 +103,8 @@ def write_comparison(
     headers, rows = comparison_rows(results)
     written = {"markdown": out / "compare.md", "json": out / "compare.json"}
     written["markdown"].write_text(
-        f"# {source.name}\n\n{source.description}\n\n"
+        f"# {source.name}\n\n{source.description}; scan latency "
+        f"{latency_line(results[0])}\n\n"
         f"{format_table(headers, rows, markdown=True)}\n\n"
         "Wall time is the filter's compute time; peak RSS is the process's peak so far (the "
         "methods run one after the other in one process).\n",

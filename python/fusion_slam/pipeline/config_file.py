@@ -135,6 +135,14 @@ def load_config_file(path: str | os.PathLike[str]) -> tuple[str, dict[str, Any]]
     return style, values
 
 
+def file_sets(config_file: str | os.PathLike[str] | None, name: str) -> bool:
+    """Whether the configuration file gives the SlamConfig field ``name`` itself."""
+    if config_file is None:
+        return False
+    style, values = load_config_file(config_file)
+    return style == "slam" and name in values
+
+
 def build_config(
     *,
     config_file: str | os.PathLike[str] | None = None,
@@ -150,11 +158,17 @@ def build_config(
         config_file: a YAML file (see the module docs), or ``None``.
         method: a name of :data:`METHOD_PRESETS`; ``None`` keeps the file's, else ``"fusion"``.
         particles, seed, threads: override the file's values when not ``None``.
-        overrides: further SlamConfig fields, applied last.
+        overrides: further SlamConfig fields, applied last (not ``method``: the method's
+            name labels the outputs, so it is chosen by ``method`` or the file).
 
     Raises:
-        InputError: bad file or invalid parameter value.
+        InputError: bad file or invalid parameter value, or ``method`` in ``overrides``.
     """
+    if overrides and "method" in overrides:
+        raise InputError(
+            "choose the method with --method (run_pipeline's method=) or the config file, "
+            "not with --set method=..."
+        )
     explicit: dict[str, Any] = {}
     if method is not None:
         if method not in METHOD_PRESETS:

@@ -173,14 +173,15 @@ def run_rows(result: PipelineResult) -> list[tuple[str, str]]:
             f"{result.method}, {result.config.particles} particles, seed {result.config.seed}",
         ),
         ("scans", f"{result.scans} ({result.processed_scans} processed)"),
-        ("scan latency", _latency_line(result)),
+        ("scan latency", latency_line(result)),
         ("filter", _filter_line(result.diagnostics.summary())),
         ("wall time", f"{result.wall_time_s:.2f} s ({per_scan} per processed scan)"),
         ("peak RSS", f"{result.peak_rss_mb:.0f} MB (maps {result.map_memory_mb:.1f} MB)"),
     ]
 
 
-def _latency_line(result: PipelineResult) -> str:
+def latency_line(result: PipelineResult) -> str:
+    """The scan latency a run used, and where it came from."""
     e = result.latency_estimate
     if e is None:
         return f"{result.config.scan_latency:.3f} s"

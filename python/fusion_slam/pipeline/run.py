@@ -16,7 +16,7 @@ from fusion_slam.eval import MapAccuracy, Relations, read_relations
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.io.carmen import monotone_stamps
 from fusion_slam.latency import LatencyEstimate, estimate_scan_latency
-from fusion_slam.pipeline.config_file import build_config
+from fusion_slam.pipeline.config_file import build_config, file_sets
 from fusion_slam.pipeline.diagnostics import DiagnosticsLog
 from fusion_slam.pipeline.errors import InputError
 from fusion_slam.pipeline.metrics import (
@@ -122,13 +122,18 @@ def load_relations(path: str | os.PathLike[str]) -> Relations:
 
 
 def resolve_scan_latency(
-    source: Source, config: SlamConfig, scan_latency: float | str = "auto"
+    source: Source,
+    config: SlamConfig,
+    scan_latency: float | str = "auto",
+    *,
+    config_gives_it: bool = False,
 ) -> tuple[float, LatencyEstimate | None]:
     """The scan latency (seconds) to run ``source`` with, and the estimate it came from.
 
-    A number is used as given. ``"auto"`` takes ``config.scan_latency`` when it is set (> 0),
-    else the latency the source knows (the simulator's is 0), else estimates it from the scans
-    with :func:`~fusion_slam.latency.estimate_scan_latency` (once per source and settings).
+    A number is used as given. ``"auto"`` takes ``config.scan_latency`` when
+    ``config_gives_it`` (the configuration set it explicitly, 0 included), else the latency
+    the source knows (the simulator's is 0), else estimates it from the scans with
+    :func:`~fusion_slam.latency.estimate_scan_latency` (once per source and settings).
     """
     if not isinstance(scan_latency, str):
         value = float(scan_latency)
@@ -139,7 +144,7 @@ def resolve_scan_latency(
         raise InputError(
             f"scan latency must be 'auto' or a number of seconds, got {scan_latency!r}"
         )
-    if config.scan_latency > 0.0:
+    if config_gives_it:
         return config.scan_latency, None
     if source.scan_latency is not None:
         return source.scan_latency, None
@@ -233,7 +238,8 @@ def run_pipeline(
         carmen_odometry: a CARMEN log's scan odometry: ``auto``, ``interpolate`` or
             ``as_logged`` (see :func:`fusion_slam.io.read_carmen`).
         scan_latency: seconds between a scan's acquisition and its stamp, or ``"auto"``
-            (see :func:`resolve_scan_latency`); the run's ``config.scan_latency``.
+            (the config file's value if it has one, else :func:`resolve_scan_latency`); an
+            ``overrides`` entry wins over both. The run's ``config.scan_latency``.
         progress: show a progress bar (tqdm, on stderr).
 
     Raises:
@@ -263,7 +269,14 @@ def run_pipeline(
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part
-    latency, latency_estimate = resolve_scan_latency(source, config, scan_latency)
+    if overrides and "scan_latency" in overrides:  # overrides win over everything
+        scan_latency = config.scan_latency
+    latency, latency_estimate = resolve_scan_latency(
+        source,
+        config,
+        scan_latency,
+        config_gives_it=file_sets(config_file, "scan_latency"),
+    )
     config = config.replace(scan_latency=latency)
     slam, log, wall = run_filter(source, config, progress=progress, label=label)
     poses = np.ascontiguousarray(slam.trajectory()[:, 1:4])
