@@ -230,6 +230,8 @@ def test_log_latency_is_estimated_unless_given(excerpt_run, intel_excerpt, tmp_p
     assert beaten.config.scan_latency == 0.03
     with pytest.raises(InputError, match="scan latency"):
         run_pipeline(str(log), method="rbpf", particles=2, scan_latency="later")
+    with pytest.warns(UserWarning, match="far above"):
+        run_pipeline(str(log), method="rbpf", particles=2, scan_latency=5.0)
 
 
 def test_run_on_log_excerpt(excerpt_run, intel_excerpt):

@@ -6,6 +6,7 @@ import os
 import resource
 import sys
 import time
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
@@ -121,6 +122,10 @@ def load_relations(path: str | os.PathLike[str]) -> Relations:
         raise InputError(f"cannot read relations file {path}: {exc}") from None
 
 
+_LIKELY_LATENCY_S = 1.0
+"""A given scan latency above this (seconds) draws a warning."""
+
+
 def resolve_scan_latency(
     source: Source,
     config: SlamConfig,
@@ -139,6 +144,12 @@ def resolve_scan_latency(
         value = float(scan_latency)
         if not (np.isfinite(value) and value >= 0.0):
             raise InputError(f"scan latency must be a number of seconds >= 0, got {value}")
+        if value > _LIKELY_LATENCY_S:
+            warnings.warn(
+                f"a scan latency of {value:g} s is far above a laser's usual 0-0.2 s; the "
+                "odometry used for each scan is that much older",
+                stacklevel=2,
+            )
         return value, None
     if scan_latency != "auto":
         raise InputError(
