@@ -14,6 +14,7 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -239,6 +240,16 @@ def open_source(
     if spec.startswith(SIM_PREFIX):
         return _open_sim(
             spec[len(SIM_PREFIX) :], spec, seed=sim_seed, duration=duration, route=route
+        )
+    ignored = [
+        name
+        for name, given in (("duration", duration is not None), ("route", route != "explore"))
+        if given
+    ]
+    if ignored:
+        warnings.warn(
+            f"{' and '.join(ignored)} only apply to sim: inputs; ignored for {spec}",
+            stacklevel=2,
         )
     path = Path(spec)
     if not path.exists():
