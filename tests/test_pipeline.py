@@ -178,6 +178,8 @@ def test_simulator_options_on_a_log_are_flagged(intel_excerpt):
     log, _ = intel_excerpt
     with pytest.warns(UserWarning, match="duration and route only apply to sim"):
         open_source(str(log), duration=10.0, route="loop")
+    with pytest.warns(UserWarning, match="duration only applies to sim"):
+        open_source(str(log), duration=10.0)
 
 
 def test_carmen_source_keeps_recorded_stamps(intel_excerpt):

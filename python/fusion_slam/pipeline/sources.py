@@ -248,7 +248,8 @@ def open_source(
     ]
     if ignored:
         warnings.warn(
-            f"{' and '.join(ignored)} only apply to sim: inputs; ignored for {spec}",
+            f"{' and '.join(ignored)} only appl{'y' if len(ignored) > 1 else 'ies'} to sim: "
+            f"inputs; ignored for {spec}",
             stacklevel=2,
         )
     path = Path(spec)
