@@ -583,11 +583,7 @@ impl SlamFilter {
         } else {
             1.0
         };
-        let fill = match between {
-            Between::Smoothed => Between::Interpolated,
-            other => other,
-        };
-        let mut poses = fill_steps(&at, &odom, &stamps, metres_per_radian, fill);
+        let mut poses = fill_steps(&at, &odom, &stamps, metres_per_radian, between);
         if between == Between::Smoothed {
             let c = &self.config;
             let noise = SmootherNoise {

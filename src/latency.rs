@@ -12,7 +12,7 @@
 
 use std::collections::VecDeque;
 
-use crate::pose::{wrap_angle, Pose2};
+use crate::pose::Pose2;
 
 /// Odometry at each scan's acquisition time, from the readings given with earlier scans.
 #[derive(Clone, Debug, Default)]
@@ -54,11 +54,7 @@ impl OdometryDelay {
         } else {
             1.0
         };
-        Pose2::new(
-            a.x + f * (b.x - a.x),
-            a.y + f * (b.y - a.y),
-            wrap_angle(a.theta + f * wrap_angle(b.theta - a.theta)),
-        )
+        a.interpolate(&b, f)
     }
 }
 

@@ -78,6 +78,17 @@ impl Pose2 {
         (self.x + c * px - s * py, self.y + s * px + c * py)
     }
 
+    /// The pose a fraction `f` of the way from `self` to `other`: x and y linearly, the
+    /// heading along the shorter way round.
+    #[inline]
+    pub fn interpolate(&self, other: &Pose2, f: f64) -> Pose2 {
+        Pose2::new(
+            self.x + f * (other.x - self.x),
+            self.y + f * (other.y - self.y),
+            self.theta + f * wrap_angle(other.theta - self.theta),
+        )
+    }
+
     /// Euclidean distance between positions, metres.
     #[inline]
     pub fn distance(&self, other: &Pose2) -> f64 {

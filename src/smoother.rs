@@ -22,6 +22,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::pose::{wrap_angle, Pose2};
+use crate::trajectory::step_motion;
 
 /// Motion added to every odometry edge (metres), so a standing robot's edges stay finite.
 const MIN_MOTION: f64 = 1e-4;
@@ -98,7 +99,7 @@ struct Edge {
 impl Edge {
     fn new(a: &Pose2, b: &Pose2, noise: &SmootherNoise) -> Self {
         let z = a.relative(b);
-        let motion = z.x.hypot(z.y) + noise.metres_per_radian * z.theta.abs() + MIN_MOTION;
+        let motion = step_motion(&z, noise.metres_per_radian) + MIN_MOTION;
         let vxy = noise.odom_std_xy.powi(2) * motion;
         let vt = noise.odom_std_theta.powi(2) * motion;
         Self {

@@ -3,7 +3,7 @@
 
 use std::sync::Arc;
 
-use crate::pose::{wrap_angle, Pose2};
+use crate::pose::Pose2;
 
 struct PathNode {
     pose: Pose2,
@@ -64,7 +64,15 @@ pub enum Between {
     Smoothed,
 }
 
-/// The pose of every step. `processed[i]` is the particle's pose at processed step `i`
+/// The motion of the increment `d` (metres): its path length plus `metres_per_radian` × its
+/// rotation (radians), in absolute value. The trajectory's one measure of how far a step went.
+#[inline]
+pub fn step_motion(d: &Pose2, metres_per_radian: f64) -> f64 {
+    d.x.hypot(d.y) + metres_per_radian * d.theta.abs()
+}
+
+/// The pose of every step, filled as `between` says (`Smoothed` fills like `Interpolated`;
+/// the smoothing itself is [`crate::smoother::smooth`]). `processed[i]` is the particle's pose at processed step `i`
 /// (`None` for the others; step 0 must be processed); `odom` and `stamps` are every step's
 /// odometry pose and time (s). Motion is measured as path length (m) plus
 /// `metres_per_radian` × rotation (rad), both summed in absolute value.
@@ -78,8 +86,7 @@ pub fn fill_steps(
     let n = processed.len();
     let mut motion = vec![0.0; n];
     for i in 1..n {
-        let d = odom[i - 1].relative(&odom[i]);
-        motion[i] = motion[i - 1] + d.x.hypot(d.y) + metres_per_radian * d.theta.abs();
+        motion[i] = motion[i - 1] + step_motion(&odom[i - 1].relative(&odom[i]), metres_per_radian);
     }
     // next[i]: the first processed step after i.
     let mut next = vec![None; n];
@@ -103,7 +110,7 @@ pub fn fill_steps(
             .unwrap_or_default()
             .compose(&odom[a].relative(&odom[i]));
         let b = match (between, next[i]) {
-            (Between::Interpolated, Some(b)) => b,
+            (Between::Interpolated | Between::Smoothed, Some(b)) => b,
             _ => {
                 out.push(from_a);
                 continue;
@@ -121,11 +128,7 @@ pub fn fill_steps(
             0.0
         }
         .clamp(0.0, 1.0);
-        out.push(Pose2::new(
-            from_a.x + w * (from_b.x - from_a.x),
-            from_a.y + w * (from_b.y - from_a.y),
-            from_a.theta + w * wrap_angle(from_b.theta - from_a.theta),
-        ));
+        out.push(from_a.interpolate(&from_b, w));
     }
     out
 }
