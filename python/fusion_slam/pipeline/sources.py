@@ -255,6 +255,11 @@ def open_source(
     path = Path(spec)
     if not path.exists():
         raise InputError(f"input not found: {spec}")
+    if path.is_dir() and not (path / "metadata.yaml").is_file():
+        raise InputError(
+            f"{spec}: a directory, but not a ROS 2 bag (it has no metadata.yaml); give a "
+            "CARMEN log, a ROS 1 .bag, a ROS 2 bag directory or sim:WORLD"
+        )
     if path.is_dir() or path.suffix.lower() in BAG_SUFFIXES:
         return _open_bag(path, spec, scan_topic, odom_topic)
     return _open_carmen(path, spec, carmen_odometry)
