@@ -305,13 +305,13 @@ def test_user_mistakes_give_one_line(capsys, mistakes, argv):
     _assert_one_line_error(code, err)
 
 
-
 def test_plain_directory_is_not_taken_for_a_bag(capsys, tmp_path):
     (tmp_path / "outputs").mkdir()
     code, _, err = _run(capsys, "run", str(tmp_path / "outputs"))
     _assert_one_line_error(code, err)
     assert "not a ROS 2 bag (it has no metadata.yaml)" in err
     assert "rosbags" not in err
+
 
 def test_help_is_complete(capsys):
     code, out, _ = _run(capsys, "--help")
