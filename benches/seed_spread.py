@@ -1,0 +1,160 @@
+"""Benchmark: how a filter's relations error on a real log spreads over many seeds.
+
+On a log with long loops (aces) one run's error depends on which lineage survives until the
+loops close, so a single seed is a draw, not a measurement. This runs ``fusion-slam run`` once
+per (method, seed), two processes at a time by default (one filter thread each), and reports
+every seed's mean translational relation error with the mean, median, worst and the number of
+seeds at or under a target.
+
+Usage (from the repository root; about 30 s per aces run and 60 s per intel run on one core):
+
+    python benches/seed_spread.py --log aces --seeds 0-23 --methods fusion,gmapping \\
+        --out bench_out/spread --markdown bench_out/spread.md
+    python benches/seed_spread.py --log aces --seeds 0-23 --set observation_gain=1.5
+
+Not a test: nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "radish"
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``"0-3,7"`` → ``[0, 1, 2, 3, 7]``."""
+    seeds: list[int] = []
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        if "-" in part:
+            first, last = (int(v) for v in part.split("-", 1))
+            if last < first:
+                raise argparse.ArgumentTypeError(f"empty seed range {part!r}")
+            seeds.extend(range(first, last + 1))
+        else:
+            seeds.append(int(part))
+    if not seeds:
+        raise argparse.ArgumentTypeError("no seed given")
+    return seeds
+
+
+def run_one(
+    log: Path, relations: Path, method: str, seed: int, particles: int, sets: list[str], out: Path
+) -> float:
+    """One ``fusion-slam run``; returns its mean translational relation error, metres."""
+    command = [
+        sys.executable,
+        "-m",
+        "fusion_slam",
+        "run",
+        str(log),
+        "--relations",
+        str(relations),
+        "--method",
+        method,
+        "--particles",
+        str(particles),
+        "--threads",
+        "1",
+        "--seed",
+        str(seed),
+        "--no-figure",
+        "--quiet",
+        "--out",
+        str(out),
+    ]
+    for s in sets:
+        command += ["--set", s]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(command)} failed:\n{done.stderr}")
+    summary = json.loads((out / "summary.json").read_text())
+    return float(summary["relations"]["translational_m"]["mean"])
+
+
+def spread_table(results: dict[str, dict[int, float]], target: float) -> str:
+    """Markdown: one row per method with every seed's error and the summary figures."""
+    lines = [
+        f"| method | per seed [m] | mean [m] | median [m] | worst [m] | seeds ≤ {target} m |",
+        "|---|---|---|---|---|---|",
+    ]
+    for method, by_seed in results.items():
+        values = [by_seed[s] for s in sorted(by_seed)]
+        per_seed = " / ".join(f"{v:.4f}" for v in values)
+        within = sum(v <= target for v in values)
+        lines.append(
+            f"| {method} | {per_seed} | {statistics.fmean(values):.4f} | "
+            f"{statistics.median(values):.4f} | {max(values):.4f} | {within} / {len(values)} |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Runs the seeds; prints (and optionally writes) the markdown table."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="radish data directory")
+    parser.add_argument("--log", default="aces", help="log name in the data directory")
+    parser.add_argument("--methods", default="fusion", help="comma-separated methods")
+    parser.add_argument("--seeds", type=parse_seeds, default=parse_seeds("0-11"))
+    parser.add_argument("--particles", type=int, default=30)
+    parser.add_argument(
+        "--set", action="append", default=[], metavar="NAME=VALUE", help="passed to run"
+    )
+    parser.add_argument("--jobs", type=int, default=2, help="runs at the same time")
+    parser.add_argument("--target", type=float, default=0.040, help="metres")
+    parser.add_argument("--out", type=Path, default=Path("bench_out/spread"))
+    parser.add_argument("--markdown", type=Path, help="also write the table here")
+    args = parser.parse_args(argv)
+    log = args.data / f"{args.log}.clf.bz2"
+    relations = args.data / f"{args.log}.relations"
+    for path in (log, relations):
+        if not path.is_file():
+            parser.error(f"not found: {path}")
+    if args.jobs < 1:
+        parser.error("--jobs must be at least 1")
+    methods = [m for m in args.methods.split(",") if m]
+    jobs = [(m, s) for m in methods for s in args.seeds]
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        errors = list(
+            pool.map(
+                lambda job: run_one(
+                    log,
+                    relations,
+                    job[0],
+                    job[1],
+                    args.particles,
+                    args.set,
+                    args.out / args.log / f"{job[0]}-s{job[1]}",
+                ),
+                jobs,
+            )
+        )
+    results: dict[str, dict[int, float]] = {m: {} for m in methods}
+    for (method, seed), error in zip(jobs, errors, strict=True):
+        results[method][seed] = error
+    settings = " ".join(f"--set {s}" for s in args.set) or "defaults"
+    seeds = args.seeds
+    contiguous = seeds == list(range(seeds[0], seeds[0] + len(seeds)))
+    named = f"{seeds[0]}–{seeds[-1]}" if contiguous else ", ".join(map(str, seeds))
+    text = (
+        f"{args.log}, {args.particles} particles, seeds {named} ({len(seeds)}), {settings}\n\n"
+        + spread_table(results, args.target)
+    )
+    print(text)
+    if args.markdown:
+        args.markdown.parent.mkdir(parents=True, exist_ok=True)
+        args.markdown.write_text(text + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
