@@ -143,7 +143,7 @@ impl Default for SlamConfig {
             // GMapping's nullLikelihood (-0.5 / lsigma) to four digits, the value benchmarked.
             #[allow(clippy::approx_constant)]
             unmatched_distance: 0.7071,
-            observation_gain: 1.0,
+            observation_gain: 1.5,
             beam_skip: 0,
             linear_step: 0.05,
             angular_step: 0.05,

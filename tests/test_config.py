@@ -108,11 +108,11 @@ def test_from_gmapping_defaults_equal_gmapping_defaults():
     # ... except the update gate, which processes twice as many scans by default, and the
     # weight tempering, flatter by default.
     assert (c.linear_update, c.angular_update) == (1.0, 0.5)
-    assert c.observation_gain == 3.0 and d.observation_gain == 1.0
+    assert c.observation_gain == 3.0 and d.observation_gain == 1.5
     # The unmatched-beam penalty is GMapping's nullLikelihood (-0.5 / lsigma) in both.
     assert c.unmatched_distance**2 == pytest.approx(0.5, abs=1e-4)
     same_alphas = {f: getattr(d, f) for f in ("alpha1", "alpha2", "alpha3", "alpha4")}
-    changed = c.replace(linear_update=0.5, angular_update=0.25, observation_gain=1.0)
+    changed = c.replace(linear_update=0.5, angular_update=0.25, observation_gain=1.5)
     assert changed.replace(**same_alphas) == d
 
 

@@ -23,7 +23,7 @@ class SlamConfig:
     """Every parameter of the filter, with GMapping's defaults where GMapping has one, except
     the update gate (``linear_update`` 0.5 m, ``angular_update`` 0.25 rad: twice as many
     processed scans as slam_gmapping's 1.0 m / 0.5 rad, which lowers the relation error on the
-    intel and aces logs by about a fifth) and ``observation_gain`` (1 against 3: flatter
+    intel and aces logs by about a fifth) and ``observation_gain`` (1.5 against 3: flatter
     weights keep more lineages; docs/BENCHMARKS.md).
 
     The bracketed name in each description is the slam_gmapping parameter it corresponds to.
@@ -64,12 +64,13 @@ class SlamConfig:
     """Distance counted in the log-likelihood for a beam that matches nothing, metres: it adds
     ``-unmatched_distance² / likelihood_sigma``; 0.7071 m is GMapping's ``nullLikelihood``
     (-0.5 / σ_l)."""
-    observation_gain: float = 1.0
+    observation_gain: float = 1.5
     """Weight increments (log-likelihoods) are divided by ``observation_gain × particles``,
     flattening the weights, as slam_gmapping's ``normalize()`` does [ogain; slam_gmapping's
-    default is 3]. ``from_gmapping`` passes ``ogain`` through. On the aces log at 30 particles
-    1.0–1.5 keep the filter's lineages alive until the loops close; 2, 3 and sharper lose them
-    on more seeds (docs/BENCHMARKS.md)."""
+    default is 3]. ``from_gmapping`` passes ``ogain`` through. At 30 particles, 1.5 keeps the
+    filter's lineages alive until the loops close on the aces log (0.043 m over 24 seeds,
+    against 0.051 m at 1) and on the simulator's office_loop; 2, 3 and sharper lose them on
+    more seeds (docs/BENCHMARKS.md)."""
     beam_skip: int = 0
     """Beams skipped between two beams used by the likelihood [lskip]."""
 
