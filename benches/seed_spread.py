@@ -10,7 +10,7 @@ Usage (from the repository root; about 30 s per aces run and 60 s per intel run 
 
     python benches/seed_spread.py --log aces --seeds 0-23 --methods fusion,gmapping \\
         --out bench_out/spread --markdown bench_out/spread.md
-    python benches/seed_spread.py --log aces --seeds 0-23 --set observation_gain=1.5
+    python benches/seed_spread.py --log aces --seeds 0-23 --set observation_gain=1
 
 Not a test: nothing is asserted.
 """
@@ -100,19 +100,46 @@ def spread_table(results: dict[str, dict[int, float]], target: float) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Runs the seeds; prints (and optionally writes) the markdown table."""
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--data", type=Path, default=DEFAULT_DATA, help="radish data directory")
-    parser.add_argument("--log", default="aces", help="log name in the data directory")
-    parser.add_argument("--methods", default="fusion", help="comma-separated methods")
-    parser.add_argument("--seeds", type=parse_seeds, default=parse_seeds("0-11"))
-    parser.add_argument("--particles", type=int, default=30)
-    parser.add_argument(
-        "--set", action="append", default=[], metavar="NAME=VALUE", help="passed to run"
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        epilog=__doc__[__doc__.index("Usage") : __doc__.index("Not a test")].strip(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("--jobs", type=int, default=2, help="runs at the same time")
-    parser.add_argument("--target", type=float, default=0.040, help="metres")
-    parser.add_argument("--out", type=Path, default=Path("bench_out/spread"))
-    parser.add_argument("--markdown", type=Path, help="also write the table here")
+    parser.add_argument(
+        "--data",
+        type=Path,
+        default=DEFAULT_DATA,
+        help="radish data directory (default: ../shared/data/radish beside the clone)",
+    )
+    parser.add_argument("--log", default="aces", help="log name: LOG.clf.bz2 (default: aces)")
+    parser.add_argument(
+        "--methods", default="fusion", help="comma-separated methods (default: fusion)"
+    )
+    parser.add_argument(
+        "--seeds",
+        type=parse_seeds,
+        default=parse_seeds("0-11"),
+        help="seeds as ranges and lists, e.g. 0-23 or 0,4,9 (default: 0-11)",
+    )
+    parser.add_argument("--particles", type=int, default=30, help="per filter (default: 30)")
+    parser.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="a SlamConfig field, passed to every run; repeatable",
+    )
+    parser.add_argument("--jobs", type=int, default=2, help="runs at the same time (default: 2)")
+    parser.add_argument(
+        "--target", type=float, default=0.040, help="metres, for the count (default: 0.040)"
+    )
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=Path("bench_out/spread"),
+        help="run outputs go under OUT/LOG/METHOD-sSEED (default: bench_out/spread)",
+    )
+    parser.add_argument("--markdown", type=Path, help="also write the table to this file")
     args = parser.parse_args(argv)
     log = args.data / f"{args.log}.clf.bz2"
     relations = args.data / f"{args.log}.relations"
@@ -144,10 +171,15 @@ def main(argv: list[str] | None = None) -> int:
     settings = " ".join(f"--set {s}" for s in args.set) or "defaults"
     seeds = args.seeds
     contiguous = seeds == list(range(seeds[0], seeds[0] + len(seeds)))
-    named = f"{seeds[0]}–{seeds[-1]}" if contiguous else ", ".join(map(str, seeds))
+    if len(seeds) == 1:
+        named = str(seeds[0])
+    elif contiguous:
+        named = f"{seeds[0]}–{seeds[-1]}"
+    else:
+        named = ", ".join(map(str, seeds))
     text = (
-        f"{args.log}, {args.particles} particles, seeds {named} ({len(seeds)}), {settings}\n\n"
-        + spread_table(results, args.target)
+        f"{args.log}, {args.particles} particles, seed{'s' * (len(seeds) > 1)} {named} "
+        f"({len(seeds)}), {settings}\n\n" + spread_table(results, args.target)
     )
     print(text)
     if args.markdown:

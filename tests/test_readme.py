@@ -41,3 +41,6 @@ def test_readme_simulator_example():
     scope: dict[str, object] = {}
     exec(compile(_python_blocks()[1], "README.md", "exec"), scope)
     assert scope["slam"].processed_scans > 10  # type: ignore[attr-defined]
+    # What it prints: the final estimate, close to the simulator's ground truth.
+    pose, truth = scope["pose"], scope["frame"].truth  # type: ignore[attr-defined]
+    assert abs(complex(pose[0] - truth[0], pose[1] - truth[1])) < 0.3, (pose, truth)
