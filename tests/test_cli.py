@@ -313,6 +313,14 @@ def test_plain_directory_is_not_taken_for_a_bag(capsys, tmp_path):
     assert "rosbags" not in err
 
 
+def test_mislabelled_compressed_log_says_so(capsys, tmp_path):
+    fake = tmp_path / "log.clf.bz2"
+    fake.write_text("hi\n")
+    code, _, err = _run(capsys, "run", str(fake))
+    _assert_one_line_error(code, err)
+    assert "not bzip2-compressed" in err
+
+
 def test_help_is_complete(capsys):
     code, out, _ = _run(capsys, "--help")
     assert code == 0

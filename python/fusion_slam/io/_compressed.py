@@ -8,10 +8,21 @@ import io
 import os
 from typing import IO, TextIO, cast
 
-__all__ = ["open_text"]
+__all__ = ["compression_of", "open_text"]
 
 _GZIP_MAGIC = b"\x1f\x8b"
 _BZIP2_MAGIC = b"BZh"
+
+
+def compression_of(path: str | os.PathLike[str]) -> str | None:
+    """``"gzip"``, ``"bzip2"`` or ``None`` (plain), from the file's first bytes."""
+    with open(path, "rb") as raw:
+        magic = raw.read(3)
+    if magic.startswith(_GZIP_MAGIC):
+        return "gzip"
+    if magic.startswith(_BZIP2_MAGIC):
+        return "bzip2"
+    return None
 
 
 def open_text(path: str | os.PathLike[str]) -> TextIO:
@@ -24,11 +35,10 @@ def open_text(path: str | os.PathLike[str]) -> TextIO:
     Raises:
         FileNotFoundError: ``path`` does not exist.
     """
-    with open(path, "rb") as raw:
-        magic = raw.read(3)
-    if magic.startswith(_GZIP_MAGIC):
+    compression = compression_of(path)
+    if compression == "gzip":
         stream = cast(IO[bytes], gzip.open(path, "rb"))
-    elif magic.startswith(_BZIP2_MAGIC):
+    elif compression == "bzip2":
         stream = cast(IO[bytes], bz2.open(path, "rb"))
     else:
         stream = open(path, "rb")  # closed with the TextIOWrapper

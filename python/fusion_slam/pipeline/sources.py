@@ -110,6 +110,7 @@ def _truth_of(scans: list[LaserScanRecord]) -> np.ndarray | None:
 
 
 def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
+    from fusion_slam.io._compressed import compression_of
     from fusion_slam.io.carmen import ODOMETRY_MODES, read_carmen
 
     if odometry not in ODOMETRY_MODES:
@@ -124,6 +125,12 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
     except (EOFError, OSError, ValueError) as exc:
         # OSError also covers corrupt gzip/bzip2 streams.
         raise InputError(f"{name}: cannot read as a CARMEN log: {exc}") from None
+    named_as = {".gz": "gzip", ".bz2": "bzip2"}.get(path.suffix.lower())
+    if not log.scans and named_as and compression_of(path) != named_as:
+        raise InputError(
+            f"{name}: no laser scans found, and despite its name the file is not "
+            f"{named_as}-compressed"
+        )
     laser = _common_laser(log.scans, name)
     extra = f", {log.out_of_order_scans} out-of-order stamps" if log.out_of_order_scans else ""
     if log.interpolated_odometry:
