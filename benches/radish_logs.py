@@ -22,6 +22,7 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -51,9 +52,17 @@ REFERENCE = {
 
 
 def run_one(
-    log: Path, relations: Path, method: str, particles: int, threads: int, out: Path, seed: int
+    log: Path,
+    relations: Path,
+    method: str,
+    particles: int,
+    threads: int,
+    out: Path,
+    seed: int,
+    extra: Sequence[str] = (),
 ) -> dict[str, Any]:
-    """Runs ``fusion-slam run`` in a subprocess; returns its summary.json."""
+    """Runs ``fusion-slam run`` in a subprocess (``extra``: further options); returns its
+    summary.json."""
     command = [
         sys.executable,
         "-m",
@@ -73,6 +82,7 @@ def run_one(
         "--out",
         str(out),
         "--quiet",
+        *extra,
     ]
     started = time.perf_counter()
     done = subprocess.run(command, capture_output=True, text=True)

@@ -18,12 +18,11 @@ Not a test: nothing is asserted.
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
-import subprocess
-import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+from radish_logs import run_one  # benches/ is on sys.path when this script runs
 
 DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "radish"
 
@@ -47,37 +46,12 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def run_one(
+def mean_error(
     log: Path, relations: Path, method: str, seed: int, particles: int, sets: list[str], out: Path
 ) -> float:
-    """One ``fusion-slam run``; returns its mean translational relation error, metres."""
-    command = [
-        sys.executable,
-        "-m",
-        "fusion_slam",
-        "run",
-        str(log),
-        "--relations",
-        str(relations),
-        "--method",
-        method,
-        "--particles",
-        str(particles),
-        "--threads",
-        "1",
-        "--seed",
-        str(seed),
-        "--no-figure",
-        "--quiet",
-        "--out",
-        str(out),
-    ]
-    for s in sets:
-        command += ["--set", s]
-    done = subprocess.run(command, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise SystemExit(f"{' '.join(command)} failed:\n{done.stderr}")
-    summary = json.loads((out / "summary.json").read_text())
+    """One run (one filter thread, no figure); its mean translational relation error, metres."""
+    extra = ["--no-figure", *(a for s in sets for a in ("--set", s))]
+    summary = run_one(log, relations, method, particles, 1, out, seed, extra)
     return float(summary["relations"]["translational_m"]["mean"])
 
 
@@ -153,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         errors = list(
             pool.map(
-                lambda job: run_one(
+                lambda job: mean_error(
                     log,
                     relations,
                     job[0],
