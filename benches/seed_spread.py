@@ -4,7 +4,9 @@ On a log with long loops (aces) one run's error depends on which lineage survive
 loops close, so a single seed is a draw, not a measurement. This runs ``fusion-slam run`` once
 per (method, seed), two processes at a time by default (one filter thread each), and reports
 every seed's mean translational relation error with the mean, median, worst and the number of
-seeds at or under a target.
+seeds at or under a target. Two more columns split the error by how far apart the related
+times are: under 5 s (the local accuracy) and 60 s or more (the loop closures), each the
+mean over the seeds.
 
 Usage (from the repository root; about 30 s per aces run and 60 s per intel run on one core):
 
@@ -18,8 +20,10 @@ Not a test: nothing is asserted.
 from __future__ import annotations
 
 import argparse
+import math
 import statistics
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 from radish_logs import run_one  # benches/ is on sys.path when this script runs
@@ -46,28 +50,50 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
+@dataclass(frozen=True)
+class RunError:
+    """Mean translational relation errors of one run, metres: over all relations, over those
+    under 5 s apart and over those 60 s or more apart (``nan`` when there are none)."""
+
+    all: float
+    local: float
+    revisits: float
+
+
 def mean_error(
     log: Path, relations: Path, method: str, seed: int, particles: int, sets: list[str], out: Path
-) -> float:
-    """One run (one filter thread, no figure); its mean translational relation error, metres."""
+) -> RunError:
+    """One run (one filter thread, no figure); its mean translational relation errors."""
     extra = ["--no-figure", *(a for s in sets for a in ("--set", s))]
-    summary = run_one(log, relations, method, particles, 1, out, seed, extra)
-    return float(summary["relations"]["translational_m"]["mean"])
+    scored = run_one(log, relations, method, particles, 1, out, seed, extra)["relations"]
+
+    def mean(key: str) -> float:
+        stats = scored.get(key)
+        return float(stats["mean"]) if stats else math.nan
+
+    return RunError(
+        mean("translational_m"), mean("translational_m_local"), mean("translational_m_revisits")
+    )
 
 
-def spread_table(results: dict[str, dict[int, float]], target: float) -> str:
+def spread_table(results: dict[str, dict[int, RunError]], target: float) -> str:
     """Markdown: one row per method with every seed's error and the summary figures."""
     lines = [
-        f"| method | per seed [m] | mean [m] | median [m] | worst [m] | seeds ≤ {target} m |",
-        "|---|---|---|---|---|---|",
+        f"| method | per seed [m] | mean [m] | median [m] | worst [m] | seeds ≤ {target} m "
+        "| under 5 s apart, mean [m] | 60 s or more apart, mean [m] |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for method, by_seed in results.items():
-        values = [by_seed[s] for s in sorted(by_seed)]
+        runs = [by_seed[s] for s in sorted(by_seed)]
+        values = [r.all for r in runs]
         per_seed = " / ".join(f"{v:.4f}" for v in values)
         within = sum(v <= target for v in values)
+        local = statistics.fmean(r.local for r in runs)
+        revisits = statistics.fmean(r.revisits for r in runs)
         lines.append(
             f"| {method} | {per_seed} | {statistics.fmean(values):.4f} | "
-            f"{statistics.median(values):.4f} | {max(values):.4f} | {within} / {len(values)} |"
+            f"{statistics.median(values):.4f} | {max(values):.4f} | {within} / {len(values)} "
+            f"| {local:.4f} | {revisits:.4f} |"
         )
     return "\n".join(lines)
 
@@ -139,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
                 jobs,
             )
         )
-    results: dict[str, dict[int, float]] = {m: {} for m in methods}
+    results: dict[str, dict[int, RunError]] = {m: {} for m in methods}
     for (method, seed), error in zip(jobs, errors, strict=True):
         results[method][seed] = error
     settings = " ".join(f"--set {s}" for s in args.set) or "defaults"

@@ -100,6 +100,12 @@ def test_eval_reproduces_relations_on_raw_odometry(capsys, intel_excerpt, tmp_pa
         expected.rotational_deg.mean, rel=1e-12
     )
     assert f"{expected.translational.mean:.4f} ± {expected.translational.std:.4f}" in out
+    local = expected.translational_within(0.0, 5.0)
+    assert local is not None
+    assert data["relations"]["local_gap_s"] == 5.0
+    assert data["relations"]["translational_m_local"]["mean"] == pytest.approx(local.mean)
+    assert data["relations"]["translational_m_local"]["count"] == local.count
+    assert f"under 5 s apart: abs trans [m] (N={local.count})" in out
 
 
 def test_eval_of_run_outputs_matches_run(capsys, run_dir, intel_excerpt, tmp_path):  # noqa: F811

@@ -13,7 +13,13 @@ import pytest
 
 from _shared_data import radish_file
 from fusion_slam.eval._geometry import compose, relative
-from fusion_slam.eval.relations import Relations, evaluate_relations, read_relations
+from fusion_slam.eval.relations import (
+    LOCAL_GAP_S,
+    REVISIT_GAP_S,
+    Relations,
+    evaluate_relations,
+    read_relations,
+)
 from fusion_slam.io.carmen import CarmenLog, read_carmen, write_carmen_corrected
 
 
@@ -85,6 +91,29 @@ def test_hand_computed_errors() -> None:
     assert result.translational.mean == pytest.approx(0.3)
     assert result.rotational.mean == pytest.approx(0.1)
     assert math.isnan(result.translational.std)  # N - 1 = 0
+
+
+def test_errors_split_by_time_gap() -> None:
+    # The robot stands still at the origin (scans at 0, 2, 30 and 200 s); each relation claims
+    # the second pose is off along x by a chosen amount, so the errors are those amounts.
+    stamps = np.array([0.0, 2.0, 30.0, 200.0])
+    poses = np.zeros((4, 3))
+    t1 = np.array([0.0, 0.0, 0.0, 2.0, 30.0])
+    t2 = np.array([2.0, 30.0, 200.0, 200.0, 200.0])  # gaps 2, 30, 200, 198, 170 s
+    true_x = np.array([0.01, 0.1, 0.4, 0.6, 0.8])
+    rel = Relations(t1=t1, t2=t2, poses=np.column_stack([true_x, np.zeros(5), np.zeros(5)]))
+    result = evaluate_relations(rel, stamps, poses)
+    np.testing.assert_allclose(result.time_gaps, [2.0, 30.0, 200.0, 198.0, 170.0])
+    local = result.translational_within(0.0, LOCAL_GAP_S)
+    assert local is not None and local.count == 1 and local.mean == pytest.approx(0.01)
+    revisits = result.translational_within(REVISIT_GAP_S)
+    assert revisits is not None and revisits.count == 3
+    assert revisits.mean == pytest.approx(0.6)
+    middle = result.translational_within(LOCAL_GAP_S, REVISIT_GAP_S)
+    assert middle is not None and middle.mean == pytest.approx(0.1)
+    assert result.translational_within(0.0, 1.0) is None
+    with pytest.raises(ValueError, match="min_gap must be below max_gap"):
+        result.translational_within(10.0, 10.0)
 
 
 def test_angle_wrap_in_error() -> None:

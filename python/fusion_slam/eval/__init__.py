@@ -2,6 +2,8 @@
 
 from fusion_slam.eval.map_accuracy import MapAccuracy, map_accuracy
 from fusion_slam.eval.relations import (
+    LOCAL_GAP_S,
+    REVISIT_GAP_S,
     Relations,
     RelationsResult,
     evaluate_relations,
@@ -17,6 +19,8 @@ from fusion_slam.eval.trajectory import (
 )
 
 __all__ = [
+    "LOCAL_GAP_S",
+    "REVISIT_GAP_S",
     "ErrorStats",
     "MapAccuracy",
     "Relations",

@@ -31,7 +31,21 @@ from fusion_slam.eval._geometry import compose, interpolate_poses, relative, wra
 from fusion_slam.eval.statistics import ErrorStats
 from fusion_slam.io._text import numeric_rows
 
-__all__ = ["Relations", "RelationsResult", "read_relations", "evaluate_relations"]
+__all__ = [
+    "LOCAL_GAP_S",
+    "REVISIT_GAP_S",
+    "Relations",
+    "RelationsResult",
+    "read_relations",
+    "evaluate_relations",
+]
+
+LOCAL_GAP_S = 5.0
+"""Relations whose times are less than this apart (seconds) measure local accuracy: the
+motion over a few scans."""
+REVISIT_GAP_S = 60.0
+"""Relations at least this far apart (seconds) join a place to a later visit of it: they
+measure whether the loops were closed."""
 
 
 @dataclass(frozen=True)
@@ -83,6 +97,7 @@ class RelationsResult:
         rotational_squared: squared rotational error, rad².
         errors: per relation ``Δx`` m, ``Δy`` m, ``Δyaw`` rad (wrapped), shape (n, 3).
         time_offsets: per relation, seconds from ``t1`` and ``t2`` to the scans used, (n, 2).
+        time_gaps: per relation, ``|t2 − t1|``, seconds, (n,).
     """
 
     translational: ErrorStats
@@ -91,6 +106,7 @@ class RelationsResult:
     rotational_squared: ErrorStats
     errors: np.ndarray
     time_offsets: np.ndarray
+    time_gaps: np.ndarray
 
     @property
     def rotational_deg(self) -> ErrorStats:
@@ -101,6 +117,24 @@ class RelationsResult:
     def rotational_squared_deg(self) -> ErrorStats:
         """Squared rotational error in deg² (the squares of the errors in degrees)."""
         return self.rotational_squared.scaled((180.0 / math.pi) ** 2)
+
+    def translational_within(
+        self, min_gap: float = 0.0, max_gap: float = math.inf
+    ) -> ErrorStats | None:
+        """Translational error (m) of the relations whose times are ``min_gap`` to
+        ``max_gap`` seconds apart (``min_gap <= |t2 − t1| < max_gap``); ``None`` if there are
+        none.
+
+        On a log, relations under :data:`LOCAL_GAP_S` measure the local accuracy and those
+        from :data:`REVISIT_GAP_S` on the loop closures; the mean over all relations mixes
+        the two in the proportion the relations file has them.
+        """
+        if not min_gap < max_gap:
+            raise ValueError(f"min_gap must be below max_gap, got {min_gap} and {max_gap}")
+        chosen = (self.time_gaps >= min_gap) & (self.time_gaps < max_gap)
+        if not np.any(chosen):
+            return None
+        return ErrorStats.from_values(np.hypot(self.errors[chosen, 0], self.errors[chosen, 1]))
 
     def summary(self) -> str:
         """One line: translational mean ± std (m), rotational mean ± std (deg), count."""
@@ -193,6 +227,7 @@ def evaluate_relations(
         rotational_squared=ErrorStats.from_values(rotational**2),
         errors=errors,
         time_offsets=np.stack(offsets, axis=1),
+        time_gaps=np.abs(relations.t2 - relations.t1),
     )
 
 

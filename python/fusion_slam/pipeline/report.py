@@ -8,7 +8,14 @@ from collections.abc import Sequence
 from dataclasses import asdict
 from typing import TYPE_CHECKING, Any
 
-from fusion_slam.eval import ErrorStats, MapAccuracy, RelationsResult, TrajectoryError
+from fusion_slam.eval import (
+    LOCAL_GAP_S,
+    REVISIT_GAP_S,
+    ErrorStats,
+    MapAccuracy,
+    RelationsResult,
+    TrajectoryError,
+)
 from fusion_slam.pipeline.metrics import RPE_DELTA_M, TrajectoryMetrics
 
 if TYPE_CHECKING:
@@ -56,6 +63,11 @@ def _relations_dict(result: RelationsResult, used: int, total: int) -> dict[str,
         "rotational_deg": stats_dict(result.rotational_deg),
         "translational_squared_m2": stats_dict(result.translational_squared),
         "rotational_squared_deg2": stats_dict(result.rotational_squared_deg),
+        # The same translational error split by how far apart the two times are.
+        "local_gap_s": LOCAL_GAP_S,
+        "translational_m_local": stats_dict(result.translational_within(0.0, LOCAL_GAP_S)),
+        "revisit_gap_s": REVISIT_GAP_S,
+        "translational_m_revisits": stats_dict(result.translational_within(REVISIT_GAP_S)),
     }
 
 
@@ -130,6 +142,12 @@ def metric_rows(metrics: TrajectoryMetrics) -> list[tuple[str, str]]:
             ("relations: sq trans [m²]", mean_std(r.translational_squared, 5)),
             ("relations: sq rot [deg²]", mean_std(r.rotational_squared_deg, 3)),
         ]
+        for label, part in (
+            (f"under {LOCAL_GAP_S:g} s apart", r.translational_within(0.0, LOCAL_GAP_S)),
+            (f"{REVISIT_GAP_S:g} s or more apart", r.translational_within(REVISIT_GAP_S)),
+        ):
+            count = part.count if part is not None else 0
+            rows.append((f"  ... {label}: abs trans [m] (N={count})", mean_std(part)))
     if metrics.ate is not None:
         kind = "ATE (SE(2)-aligned)" if metrics.aligned else "ATE"
         rows += [
