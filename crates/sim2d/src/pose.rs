@@ -1,4 +1,8 @@
-//! Planar poses in double precision.
+//! Planar poses in double precision; the simulator's one angle wrap.
+//!
+//! The SLAM crate has a pose type of its own (`src/pose.rs`) on purpose: the simulator is the
+//! ground truth that crate is tested against, so the two share no code, and a bug in one
+//! cannot hide the same bug in the other.
 
 use std::f64::consts::PI;
 

@@ -3,6 +3,8 @@
 //!
 //! Every source of noise in the simulator owns one of these, seeded from the user's seed and a
 //! fixed stream id, so that e.g. changing the lidar noise never changes the odometry draws.
+//! It is separate from the SLAM crate's generator (`src/rng.rs`) for the reason given in
+//! [`crate::pose`]: the ground truth shares no code with what it tests.
 
 /// Multiplier of the PCG32 linear congruential step.
 const PCG_MULTIPLIER: u64 = 6_364_136_223_846_793_005;

@@ -1,0 +1,108 @@
+"""Benchmark: how much of a log's relations error no filter can remove.
+
+Scores a trajectory file (TUM or a corrected CARMEN log; by default the log's own raw
+odometry) on the relations under 5 s apart, which measure the motion over a few scans. It
+splits their error into the component along the true motion and the one across it, and bins
+the along-track error by the true relation's length.
+
+If the reference relations were exact, the along-track error of a trajectory would not depend
+on the true length (odometry over a few scans has no scale error to speak of). If the
+*reference* has noise, the relations that came out short are short partly because of that noise,
+so the estimate looks too long there and too short on the long ones: the mean along-track
+error falls with the true length ("regression to the mean"). That slope, and a local error that
+is the same for the raw odometry and for every filter, says the floor is in the reference.
+
+Usage (from the repository root; a few seconds):
+
+    python benches/relations_floor.py --log aces
+    python benches/relations_floor.py --log aces \\
+        --trajectory bench_out/spread/aces/fusion-s0/trajectory.tum
+
+Not a test: nothing is asserted.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from fusion_slam.eval import LOCAL_GAP_S, evaluate_relations, read_relations
+from fusion_slam.io import read_carmen
+from fusion_slam.io.tum import read_tum
+
+DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "radish"
+LENGTH_BINS_M = (0.0, 0.05, 0.15, 0.25, 0.35, 0.5, 1.0, np.inf)
+
+
+def _trajectory(path: Path | None, log: Path) -> tuple[np.ndarray, np.ndarray, str]:
+    """(stamps (n,), poses (n, 3), label) of the trajectory to score."""
+    if path is None:
+        carmen = read_carmen(log, odometry="as_logged")
+        return carmen.scan_stamps(), carmen.scan_odometry(), "raw odometry (as logged)"
+    if path.suffix == ".tum":
+        stamps, poses = read_tum(path)
+        return stamps, poses, str(path)
+    carmen = read_carmen(path, odometry="as_logged")
+    return carmen.scan_stamps(), carmen.scan_odometry(), str(path)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Prints the local error, its along/across split and the along-track error by length."""
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        epilog=__doc__[__doc__.index("Usage") : __doc__.index("Not a test")].strip(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument(
+        "--data",
+        type=Path,
+        default=DEFAULT_DATA,
+        help="radish data directory (default: ../shared/data/radish beside the clone)",
+    )
+    parser.add_argument("--log", default="aces", help="log name: LOG.clf.bz2 (default: aces)")
+    parser.add_argument(
+        "--trajectory",
+        type=Path,
+        help="a trajectory.tum or corrected.clf to score (default: the log's raw odometry)",
+    )
+    args = parser.parse_args(argv)
+    log = args.data / f"{args.log}.clf.bz2"
+    relations_file = args.data / f"{args.log}.relations"
+    for path in (log, relations_file, args.trajectory):
+        if path is not None and not path.is_file():
+            parser.error(f"not found: {path}")
+    stamps, poses, label = _trajectory(args.trajectory, log)
+    relations = read_relations(relations_file)
+    result = evaluate_relations(relations, stamps, poses)
+    local = result.time_gaps < LOCAL_GAP_S
+    true_xy = relations.poses[local, :2]
+    length = np.hypot(true_xy[:, 0], true_xy[:, 1])
+    direction = true_xy / np.maximum(length, 1e-9)[:, None]
+    error_xy = result.errors[local, :2]
+    along = np.sum(error_xy * direction, axis=1)
+    across = error_xy[:, 1] * direction[:, 0] - error_xy[:, 0] * direction[:, 1]
+    print(f"{args.log}: {label}")
+    print(
+        f"relations under {LOCAL_GAP_S:g} s apart: {int(local.sum())} of {len(relations)}; "
+        f"abs trans {np.hypot(along, across).mean():.4f} m, |along| {np.abs(along).mean():.4f} "
+        f"m, |across| {np.abs(across).mean():.4f} m; true length median {np.median(length):.3f} m"
+    )
+    print()
+    print("| true length [m] | relations | mean along-track error [m] | mean abs along [m] |")
+    print("|---|---|---|---|")
+    for lo, hi in zip(LENGTH_BINS_M[:-1], LENGTH_BINS_M[1:], strict=True):
+        chosen = (length >= lo) & (length < hi)
+        if not np.any(chosen):
+            continue
+        name = f"{lo:g}–{hi:g}" if np.isfinite(hi) else f"≥ {lo:g}"
+        print(
+            f"| {name} | {int(chosen.sum())} | {along[chosen].mean():+.4f} | "
+            f"{np.abs(along[chosen]).mean():.4f} |"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
