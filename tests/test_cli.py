@@ -288,6 +288,7 @@ MISTAKES = [
     ["run", "{log}", "--relations", "{root}/notes.txt"],
     ["run", "{log}", "--relations", "{root}/other.relations"],
     ["run", "sim:atlantis"],
+    ["run", "sim:office_loop", "--route", "nosuch"],
     ["run", "{log}", "--out", "{root}/notes.txt"],
     ["run"],
     ["explode"],
@@ -309,6 +310,27 @@ def test_user_mistakes_give_one_line(capsys, mistakes, argv):
     filled = [a.format(root=root, log=log) for a in argv]
     code, _, err = _run(capsys, *filled)
     _assert_one_line_error(code, err)
+
+
+@pytest.mark.parametrize("value", ["0", "-3"])
+def test_particle_count_error_names_the_bound(capsys, value):
+    code, _, err = _run(capsys, "run", "sim:turtlebot3_world", "--set", f"particles={value}")
+    _assert_one_line_error(code, err)
+    assert f"particles must be >= 1, got {value}" in err
+
+
+def test_method_in_set_points_to_the_option(capsys):
+    code, _, err = _run(capsys, "run", "sim:turtlebot3_world", "--set", "method=rbpf")
+    _assert_one_line_error(code, err)
+    assert "--method" in err and "run_pipeline" not in err
+
+
+def test_run_help_lists_the_worlds(capsys):
+    code, out, _ = _run(capsys, "run", "--help")
+    assert code == 0
+    flat = " ".join(out.split())
+    for world in ("turtlebot3_world", "turtlebot3_house", "office_loop", "long_corridor"):
+        assert world in flat
 
 
 def test_plain_directory_is_not_taken_for_a_bag(capsys, tmp_path):

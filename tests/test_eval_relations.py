@@ -23,16 +23,22 @@ from fusion_slam.eval.relations import (
 from fusion_slam.io.carmen import CarmenLog, read_carmen, write_carmen_corrected
 
 
-@pytest.fixture(scope="module")
-def logs() -> dict[str, tuple[CarmenLog, Relations]]:
-    return {
-        name: (
+class _Logs(dict):  # type: ignore[type-arg]
+    """The shared logs, each read (or its test skipped, naming it) when first asked for."""
+
+    def __missing__(self, name: str) -> tuple[CarmenLog, Relations]:
+        pair = (
             # The known answers score the poses exactly as the log's scan lines carry them.
             read_carmen(radish_file(f"{name}.clf.bz2"), odometry="as_logged"),
             read_relations(radish_file(f"{name}.relations")),
         )
-        for name in ("intel", "aces")
-    }
+        self[name] = pair
+        return pair
+
+
+@pytest.fixture(scope="module")
+def logs() -> dict[str, tuple[CarmenLog, Relations]]:
+    return _Logs()
 
 
 # The data README's known answers for scoring the raw odometry.

@@ -212,7 +212,11 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
         help="simulated seconds (sim: inputs; default: the whole route)",
     )
     g.add_argument(
-        "--route", default="explore", help="simulator route (sim: inputs; default: explore)"
+        "--route",
+        default="explore",
+        choices=["explore"],
+        help="simulator route (sim: inputs): 'explore', the world's built-in route, is the "
+        "one the command line offers; Python's Simulator also takes (x, y) waypoints",
     )
     g.add_argument(
         "--sim-seed",
@@ -261,10 +265,14 @@ def _add_run_options(
     _add_advanced_options(p, bag_options=takes_input)
 
 
-_INPUT_HELP = (
-    "a CARMEN log (.clf, .clf.gz, .clf.bz2), a ROS bag (.bag file or ROS 2 directory; needs "
-    "the 'bags' extra) or sim:WORLD (the simulator, with ground truth)"
-)
+def _input_help() -> str:
+    from fusion_slam.sim import Simulator
+
+    return (
+        "a CARMEN log (.clf, .clf.gz, .clf.bz2), a ROS bag (.bag file or ROS 2 directory; "
+        "needs the 'bags' extra) or sim:WORLD (the simulator, with ground truth; WORLD is "
+        f"one of {', '.join(Simulator.worlds())} or a world JSON file)"
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -309,7 +317,7 @@ def build_parser() -> argparse.ArgumentParser:
         "the ground truth allows (relations with --relations; ATE, RPE and map accuracy for "
         "sim: inputs).",
     )
-    run.add_argument("input", metavar="INPUT", help=_INPUT_HELP)
+    run.add_argument("input", metavar="INPUT", help=_input_help())
     run.add_argument(
         "--method",
         choices=METHODS,
@@ -327,7 +335,7 @@ def build_parser() -> argparse.ArgumentParser:
         "writes each method's outputs into --out/METHOD/, a table into compare.md and "
         "compare.json, and the maps side by side into compare.png.",
     )
-    compare.add_argument("input", metavar="INPUT", help=_INPUT_HELP)
+    compare.add_argument("input", metavar="INPUT", help=_input_help())
     compare.add_argument(
         "--methods",
         type=_method_list,

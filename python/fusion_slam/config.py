@@ -153,8 +153,9 @@ class SlamConfig:
             elif expected == "int":
                 if isinstance(value, bool) or not isinstance(value, int):
                     raise TypeError(f"SlamConfig.{f.name} must be an int, got {value!r}")
-                if value < 0:
-                    raise ValueError(f"SlamConfig.{f.name} must be >= 0, got {value}")
+                least = 1 if f.name == "particles" else 0
+                if value < least:
+                    raise ValueError(f"SlamConfig.{f.name} must be >= {least}, got {value}")
             elif expected == "float":
                 if isinstance(value, bool) or not isinstance(value, (int, float)):
                     raise TypeError(f"SlamConfig.{f.name} must be a number, got {value!r}")
@@ -167,8 +168,6 @@ class SlamConfig:
             raise ValueError(
                 f"SlamConfig.resampler must be one of {_RESAMPLERS}, got {self.resampler!r}"
             )
-        if self.particles < 1:
-            raise ValueError(f"SlamConfig.particles must be >= 1, got {self.particles}")
         positive = (
             "resolution",
             "score_sigma",

@@ -166,7 +166,7 @@ def build_config(
     """
     if overrides and "method" in overrides:
         raise InputError(
-            "choose the method with --method (run_pipeline's method=) or the config file, "
+            "choose the method with --method (method= in Python) or the config file's method, "
             "not with --set method=..."
         )
     explicit: dict[str, Any] = {}

@@ -241,4 +241,10 @@ def result_table(result: PipelineResult) -> str:
         ]
     if not rows:
         return "no ground truth: give --relations FILE, or use a sim:WORLD input"
-    return format_table(("metric", result.method, "raw odometry"), rows)
+    table = format_table(("metric", result.method, "raw odometry"), rows)
+    if result.source.kind == "carmen":
+        table += (
+            "\nraw odometry: the scans' odometry as the filter reads it (see --carmen-odometry; "
+            "odometry.tum); `fusion-slam eval LOG` scores the poses the log's lines carry"
+        )
+    return table
