@@ -5,12 +5,13 @@ odometry) on the relations under 5 s apart, which measure the motion over a few 
 splits their error into the component along the true motion and the one across it, and bins
 the along-track error by the true relation's length.
 
-If the reference relations were exact, the along-track error of a trajectory would not depend
-on the true length (odometry over a few scans has no scale error to speak of). If the
-*reference* has noise, the relations that came out short are short partly because of that noise,
-so the estimate looks too long there and too short on the long ones: the mean along-track
-error falls with the true length ("regression to the mean"). That slope, and a local error that
-is the same for the raw odometry and for every filter, says the floor is in the reference.
+If the reference relations were exact and the odometry had no speed-dependent error, the
+along-track error would not depend on the true length. Noise in the *reference* lengths makes
+it fall with the length instead ("regression to the mean": the relations that came out short
+are short partly through their own error, so the estimate looks too long there and too short on
+the long ones). An odometry error that grows with speed does the same, so the pattern alone
+does not say which of the two it is; comparing trajectories (the odometry as logged, the
+odometry interpolated at the scan stamps, a filter's output) shows what each of them adds.
 
 Usage (from the repository root; a few seconds):
 

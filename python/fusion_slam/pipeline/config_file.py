@@ -166,8 +166,7 @@ def build_config(
     """
     if overrides and "method" in overrides:
         raise InputError(
-            "choose the method with --method (method= in Python) or the config file's method, "
-            "not with --set method=..."
+            "the method is chosen with --method or the config file, not with --set method=..."
         )
     explicit: dict[str, Any] = {}
     if method is not None:

@@ -244,7 +244,9 @@ def result_table(result: PipelineResult) -> str:
     table = format_table(("metric", result.method, "raw odometry"), rows)
     if result.source.kind == "carmen":
         table += (
-            "\nraw odometry: the scans' odometry as the filter reads it (see --carmen-odometry; "
-            "odometry.tum); `fusion-slam eval LOG` scores the poses the log's lines carry"
+            "\nraw odometry: the log's odometry as read with --carmen-odometry (by default "
+            "interpolated at each scan's stamp), before the scan-latency shift the filter "
+            "applies; it is odometry.tum. `fusion-slam eval LOG` scores the poses the log's lines "
+            "carry."
         )
     return table
