@@ -70,8 +70,9 @@ class SlamConfig:
     default is 3]. ``from_gmapping`` passes ``ogain`` through. At 30 particles, 1.5 keeps the
     filter's lineages alive until the loops close on the aces log (0.043 m over 24 seeds,
     against 0.051 m at 1) and on the simulator's office_loop; 2, 3 and sharper lose them on
-    more seeds. With more particles keep ``observation_gain × particles``: 60 particles at
-    0.75 give aces 0.039 m (docs/BENCHMARKS.md)."""
+    more seeds. ``observation_gain × particles`` sets the weights' temperature; 60 particles
+    at 0.75 (the same product) give aces 0.050 m over 24 seeds, with a lower median
+    (docs/BENCHMARKS.md)."""
     beam_skip: int = 0
     """Beams skipped between two beams used by the likelihood [lskip]."""
 
