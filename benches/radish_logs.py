@@ -51,6 +51,37 @@ REFERENCE = {
 }
 
 
+def bench_parser(doc: str) -> argparse.ArgumentParser:
+    """A bench script's parser: its docstring's first paragraph as the description and its
+    "Usage ..." paragraph (up to "Not a test") as the epilog."""
+    return argparse.ArgumentParser(
+        description=doc.split("\n\n")[0],
+        epilog=doc[doc.index("Usage") : doc.index("Not a test")].strip(),
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+
+
+def add_log_options(parser: argparse.ArgumentParser) -> None:
+    """``--data DIR`` and ``--log NAME`` (one radish log, aces by default)."""
+    parser.add_argument(
+        "--data",
+        type=Path,
+        default=DEFAULT_DATA,
+        help="radish data directory (default: ../shared/data/radish beside the clone)",
+    )
+    parser.add_argument("--log", default="aces", help="log name: LOG.clf.bz2 (default: aces)")
+
+
+def log_files(parser: argparse.ArgumentParser, args: argparse.Namespace) -> tuple[Path, Path]:
+    """The chosen log and its relations file; a parser error if either is missing."""
+    log = args.data / f"{args.log}.clf.bz2"
+    relations = args.data / f"{args.log}.relations"
+    for path in (log, relations):
+        if not path.is_file():
+            parser.error(f"not found: {path}")
+    return log, relations
+
+
 def run_one(
     log: Path,
     relations: Path,

@@ -24,16 +24,15 @@ Not a test: nothing is asserted.
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
 import numpy as np
+from radish_logs import add_log_options, bench_parser, log_files  # benches/ is on sys.path
 
 from fusion_slam.eval import LOCAL_GAP_S, evaluate_relations, read_relations
 from fusion_slam.io import read_carmen
 from fusion_slam.io.tum import read_tum
 
-DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "radish"
 LENGTH_BINS_M = (0.0, 0.05, 0.15, 0.25, 0.35, 0.5, 1.0, np.inf)
 
 
@@ -51,29 +50,17 @@ def _trajectory(path: Path | None, log: Path) -> tuple[np.ndarray, np.ndarray, s
 
 def main(argv: list[str] | None = None) -> int:
     """Prints the local error, its along/across split and the along-track error by length."""
-    parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0],
-        epilog=__doc__[__doc__.index("Usage") : __doc__.index("Not a test")].strip(),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument(
-        "--data",
-        type=Path,
-        default=DEFAULT_DATA,
-        help="radish data directory (default: ../shared/data/radish beside the clone)",
-    )
-    parser.add_argument("--log", default="aces", help="log name: LOG.clf.bz2 (default: aces)")
+    parser = bench_parser(__doc__)
+    add_log_options(parser)
     parser.add_argument(
         "--trajectory",
         type=Path,
         help="a trajectory.tum or corrected.clf to score (default: the log's raw odometry)",
     )
     args = parser.parse_args(argv)
-    log = args.data / f"{args.log}.clf.bz2"
-    relations_file = args.data / f"{args.log}.relations"
-    for path in (log, relations_file, args.trajectory):
-        if path is not None and not path.is_file():
-            parser.error(f"not found: {path}")
+    log, relations_file = log_files(parser, args)
+    if args.trajectory is not None and not args.trajectory.is_file():
+        parser.error(f"not found: {args.trajectory}")
     stamps, poses, label = _trajectory(args.trajectory, log)
     relations = read_relations(relations_file)
     result = evaluate_relations(relations, stamps, poses)

@@ -26,9 +26,8 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from radish_logs import run_one  # benches/ is on sys.path when this script runs
-
-DEFAULT_DATA = Path(__file__).resolve().parents[2] / "shared" / "data" / "radish"
+# benches/ is on sys.path when this script runs
+from radish_logs import add_log_options, bench_parser, log_files, run_one
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -100,18 +99,8 @@ def spread_table(results: dict[str, dict[int, RunError]], target: float) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     """Runs the seeds; prints (and optionally writes) the markdown table."""
-    parser = argparse.ArgumentParser(
-        description=__doc__.split("\n\n")[0],
-        epilog=__doc__[__doc__.index("Usage") : __doc__.index("Not a test")].strip(),
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument(
-        "--data",
-        type=Path,
-        default=DEFAULT_DATA,
-        help="radish data directory (default: ../shared/data/radish beside the clone)",
-    )
-    parser.add_argument("--log", default="aces", help="log name: LOG.clf.bz2 (default: aces)")
+    parser = bench_parser(__doc__)
+    add_log_options(parser)
     parser.add_argument(
         "--methods", default="fusion", help="comma-separated methods (default: fusion)"
     )
@@ -141,11 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--markdown", type=Path, help="also write the table to this file")
     args = parser.parse_args(argv)
-    log = args.data / f"{args.log}.clf.bz2"
-    relations = args.data / f"{args.log}.relations"
-    for path in (log, relations):
-        if not path.is_file():
-            parser.error(f"not found: {path}")
+    log, relations = log_files(parser, args)
     if args.jobs < 1:
         parser.error("--jobs must be at least 1")
     methods = [m for m in args.methods.split(",") if m]
