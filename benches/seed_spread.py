@@ -6,7 +6,8 @@ per (method, seed), two processes at a time by default (one filter thread each),
 every seed's mean translational relation error with the mean, median, worst and the number of
 seeds at or under a target. Two more columns split the error by how far apart the related
 times are: under 5 s (the local accuracy) and 60 s or more (the loop closures), each the
-mean over the seeds.
+mean over the seeds. The last is the particles' position spread (``Diagnostics.
+position_spread_m``), averaged over each run's processed scans and then over the seeds.
 
 Usage (from the repository root; about 30 s per aces run and 60 s per intel run on one core):
 
@@ -52,11 +53,13 @@ def parse_seeds(text: str) -> list[int]:
 @dataclass(frozen=True)
 class RunError:
     """Mean translational relation errors of one run, metres: over all relations, over those
-    under 5 s apart and over those 60 s or more apart (``nan`` when there are none)."""
+    under 5 s apart and over those 60 s or more apart (``nan`` when there are none); and the
+    particles' mean position spread over the processed scans, metres."""
 
     all: float
     local: float
     revisits: float
+    spread: float
 
 
 def mean_error(
@@ -64,14 +67,19 @@ def mean_error(
 ) -> RunError:
     """One run (one filter thread, no figure); its mean translational relation errors."""
     extra = ["--no-figure", *(a for s in sets for a in ("--set", s))]
-    scored = run_one(log, relations, method, particles, 1, out, seed, extra)["relations"]
+    summary = run_one(log, relations, method, particles, 1, out, seed, extra)
+    scored = summary["relations"]
+    spread = summary["diagnostics"].get("mean_position_spread_m")
 
     def mean(key: str) -> float:
         stats = scored.get(key)
         return float(stats["mean"]) if stats else math.nan
 
     return RunError(
-        mean("translational_m"), mean("translational_m_local"), mean("translational_m_revisits")
+        mean("translational_m"),
+        mean("translational_m_local"),
+        mean("translational_m_revisits"),
+        math.nan if spread is None else float(spread),
     )
 
 
@@ -79,8 +87,9 @@ def spread_table(results: dict[str, dict[int, RunError]], target: float) -> str:
     """Markdown: one row per method with every seed's error and the summary figures."""
     lines = [
         f"| method | per seed [m] | mean [m] | median [m] | worst [m] | seeds ≤ {target} m "
-        "| under 5 s apart, mean [m] | 60 s or more apart, mean [m] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| under 5 s apart, mean [m] | 60 s or more apart, mean [m] "
+        "| particle spread, mean [m] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for method, by_seed in results.items():
         runs = [by_seed[s] for s in sorted(by_seed)]
@@ -89,10 +98,11 @@ def spread_table(results: dict[str, dict[int, RunError]], target: float) -> str:
         within = sum(v <= target for v in values)
         local = statistics.fmean(r.local for r in runs)
         revisits = statistics.fmean(r.revisits for r in runs)
+        spread = statistics.fmean(r.spread for r in runs)
         lines.append(
             f"| {method} | {per_seed} | {statistics.fmean(values):.4f} | "
             f"{statistics.median(values):.4f} | {max(values):.4f} | {within} / {len(values)} "
-            f"| {local:.4f} | {revisits:.4f} |"
+            f"| {local:.4f} | {revisits:.4f} | {spread:.4f} |"
         )
     return "\n".join(lines)
 

@@ -23,6 +23,7 @@ use crate::resampling::{effective_sample_size, resample, sample_variance, Resamp
 use crate::rng::Rng;
 use crate::scan_matcher::{evaluate_robot_pose, match_scan, MatcherParams};
 use crate::smoother::{smooth, SmootherNoise};
+use crate::spread::pose_spread;
 use crate::trajectory::{fill_steps, Between, ParticlePath};
 
 /// One hypothesis: a pose, a weight, its own (shared-tile) map and its path.
@@ -58,6 +59,11 @@ pub struct StepDiagnostics {
     pub failed_matches: usize,
     /// Mean effective number of fused-proposal sample points (fusion only).
     pub proposal_n_eff: f64,
+    /// Spread of the particles' positions after the step: the weighted standard deviation
+    /// along the widest axis, metres ([`crate::spread`]).
+    pub position_spread_m: f64,
+    /// Weighted standard deviation of the particles' headings after the step, radians.
+    pub heading_spread_rad: f64,
     /// Wall time of the step, seconds.
     pub step_time_s: f64,
 }
@@ -382,6 +388,12 @@ impl SlamFilter {
                 ..StepDiagnostics::default()
             };
         }
+        let poses: Vec<Pose2> = (0..self.particles.len())
+            .map(|i| self.particle_pose_now(i))
+            .collect();
+        let (position, heading) = pose_spread(&poses, &self.weights());
+        self.diagnostics.position_spread_m = position;
+        self.diagnostics.heading_spread_rad = heading;
         self.diagnostics.step_time_s = started.elapsed().as_secs_f64();
         Ok(self.particle_pose_now(self.best_index()))
     }
@@ -524,7 +536,7 @@ impl SlamFilter {
                 / scan.likelihood_beams.len().max(1) as f64,
             failed_matches: outcomes.iter().filter(|o| o.failed).count(),
             proposal_n_eff: outcomes.iter().map(|o| o.proposal_n_eff).sum::<f64>() / n as f64,
-            step_time_s: 0.0,
+            ..StepDiagnostics::default()
         };
         let offset = self.laser.offset;
         self.pool.install(|| {

@@ -139,6 +139,17 @@ def test_diagnostics_and_particles(runs):
         if method == "rbpf":
             assert d.match_score >= 0.0
         assert slam.map_memory_bytes() > 0
+        # The spread, computed here from the particles themselves.
+        w = p.weights
+        xy = p.poses[:, :2] - w @ p.poses[:, :2]
+        widest = np.sqrt(np.linalg.eigvalsh((w[:, None] * xy).T @ xy)[-1])
+        assert d.position_spread_m == pytest.approx(widest, rel=1e-9, abs=1e-12)
+        dt = np.angle(np.exp(1j * (p.poses[:, 2] - p.poses[0, 2])))
+        assert d.heading_spread_rad == pytest.approx(
+            np.sqrt(w @ (dt - w @ dt) ** 2), rel=1e-9, abs=1e-12
+        )
+        # After the last, processed, steps the particles differ: rbpf's by the motion noise.
+        assert d.position_spread_m > 0.0
 
 
 def test_same_seed_same_result_on_one_and_two_threads():

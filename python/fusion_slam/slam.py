@@ -59,6 +59,12 @@ class Diagnostics:
     """Particles whose scan match failed (score <= min_score)."""
     proposal_n_eff: float
     """Mean effective number of fused-proposal sample points (fusion only, else 0)."""
+    position_spread_m: float
+    """Spread of the particles' positions after the step: the weighted standard deviation along
+    the widest axis, metres. A cloud narrower than the drift at a revisit cannot close the
+    loop."""
+    heading_spread_rad: float
+    """Weighted standard deviation of the particles' headings after the step, radians."""
     step_time_s: float
     """Compute time of the step, seconds."""
     best_particle: int

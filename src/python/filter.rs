@@ -291,6 +291,8 @@ impl PyFilter {
         out.set_item("matched_fraction", d.matched_fraction)?;
         out.set_item("failed_matches", d.failed_matches)?;
         out.set_item("proposal_n_eff", d.proposal_n_eff)?;
+        out.set_item("position_spread_m", d.position_spread_m)?;
+        out.set_item("heading_spread_rad", d.heading_spread_rad)?;
         out.set_item("step_time_s", d.step_time_s)?;
         out.set_item("best_particle", self.inner.best_index())?;
         Ok(out)

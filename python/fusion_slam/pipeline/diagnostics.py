@@ -46,7 +46,8 @@ class DiagnosticsLog:
         Keys: ``steps``, ``processed``, ``resamplings``, ``failed_matches`` (summed over steps
         and particles), ``mean_n_eff``, ``min_n_eff``, ``mean_sample_variance`` (eq. 3, over
         processed steps), ``mean_match_score``, ``mean_matched_fraction``,
-        ``mean_proposal_n_eff``, ``mean_step_ms`` and ``max_step_ms`` (compute time of
+        ``mean_proposal_n_eff``, ``mean_position_spread_m`` and ``max_position_spread_m``
+        (metres), ``mean_heading_spread_rad``, ``mean_step_ms`` and ``max_step_ms`` (compute time of
         processed steps, milliseconds).
         """
         a = self.arrays()
@@ -69,6 +70,9 @@ class DiagnosticsLog:
             "mean_match_score": over_processed("match_score", np.mean),
             "mean_matched_fraction": over_processed("matched_fraction", np.mean),
             "mean_proposal_n_eff": over_processed("proposal_n_eff", np.mean),
+            "mean_position_spread_m": over_processed("position_spread_m", np.mean),
+            "max_position_spread_m": over_processed("position_spread_m", np.max),
+            "mean_heading_spread_rad": over_processed("heading_spread_rad", np.mean),
             "mean_step_ms": over_processed("step_time_s", np.mean, 1e3),
             "max_step_ms": over_processed("step_time_s", np.max, 1e3),
         }
