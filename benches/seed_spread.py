@@ -6,8 +6,10 @@ per (method, seed), two processes at a time by default (one filter thread each),
 every seed's mean translational relation error with the mean, median, worst and the number of
 seeds at or under a target. Two more columns split the error by how far apart the related
 times are: under 5 s (the local accuracy) and 60 s or more (the loop closures), each the
-mean over the seeds. The last is the particles' position spread (``Diagnostics.
-position_spread_m``), averaged over each run's processed scans and then over the seeds.
+mean over the seeds. The last two are the particles' position spread (``Diagnostics.
+position_spread_m``): averaged over each run's processed scans, and at the second times of
+the relations 60 s or more apart (how wide the cloud was when a loop had to close), each then
+averaged over the seeds.
 
 Usage (from the repository root; about 30 s per aces run and 60 s per intel run on one core):
 
@@ -27,8 +29,12 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 # benches/ is on sys.path when this script runs
 from radish_logs import add_log_options, bench_parser, log_files, run_one
+
+from fusion_slam.eval import REVISIT_GAP_S, read_relations
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -54,12 +60,33 @@ def parse_seeds(text: str) -> list[int]:
 class RunError:
     """Mean translational relation errors of one run, metres: over all relations, over those
     under 5 s apart and over those 60 s or more apart (``nan`` when there are none); and the
-    particles' mean position spread over the processed scans, metres."""
+    particles' position spread, metres: the mean over the processed scans, and the mean over
+    the relations 60 s or more apart of the spread at the scan nearest their second time."""
 
     all: float
     local: float
     revisits: float
     spread: float
+    spread_at_revisits: float
+
+
+def spread_at_revisits(diagnostics_csv: Path, relations: Path) -> float:
+    """Mean, over the relations 60 s or more apart, of ``position_spread_m`` at the scan whose
+    stamp is nearest the relation's second time (metres; ``nan`` without such relations)."""
+    table = np.genfromtxt(diagnostics_csv, delimiter=",", names=True)
+    stamps, spread = table["stamp"], table["position_spread_m"]
+    rel = read_relations(relations)
+    t2 = rel.t2[np.abs(rel.t2 - rel.t1) >= REVISIT_GAP_S]
+    if t2.size == 0:
+        return math.nan
+    order = np.argsort(stamps, kind="stable")
+    sorted_stamps = stamps[order]
+    right = np.clip(np.searchsorted(sorted_stamps, t2), 1, len(sorted_stamps) - 1)
+    left = right - 1
+    nearer = np.where(
+        np.abs(sorted_stamps[left] - t2) <= np.abs(sorted_stamps[right] - t2), left, right
+    )
+    return float(np.mean(spread[order[nearer]]))
 
 
 def mean_error(
@@ -80,6 +107,7 @@ def mean_error(
         mean("translational_m_local"),
         mean("translational_m_revisits"),
         math.nan if spread is None else float(spread),
+        spread_at_revisits(out / "diagnostics.csv", relations),
     )
 
 
@@ -88,8 +116,8 @@ def spread_table(results: dict[str, dict[int, RunError]], target: float) -> str:
     lines = [
         f"| method | per seed [m] | mean [m] | median [m] | worst [m] | seeds ≤ {target} m "
         "| under 5 s apart, mean [m] | 60 s or more apart, mean [m] "
-        "| particle spread, mean [m] |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| particle spread, mean [m] | particle spread at the revisits, mean [m] |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for method, by_seed in results.items():
         runs = [by_seed[s] for s in sorted(by_seed)]
@@ -99,10 +127,11 @@ def spread_table(results: dict[str, dict[int, RunError]], target: float) -> str:
         local = statistics.fmean(r.local for r in runs)
         revisits = statistics.fmean(r.revisits for r in runs)
         spread = statistics.fmean(r.spread for r in runs)
+        at_revisits = statistics.fmean(r.spread_at_revisits for r in runs)
         lines.append(
             f"| {method} | {per_seed} | {statistics.fmean(values):.4f} | "
             f"{statistics.median(values):.4f} | {max(values):.4f} | {within} / {len(values)} "
-            f"| {local:.4f} | {revisits:.4f} | {spread:.4f} |"
+            f"| {local:.4f} | {revisits:.4f} | {spread:.4f} | {at_revisits:.4f} |"
         )
     return "\n".join(lines)
 
