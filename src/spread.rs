@@ -17,17 +17,26 @@ pub fn pose_spread(poses: &[Pose2], weights: &[f64]) -> (f64, f64) {
     if total.is_nan() || total <= 0.0 {
         return (0.0, 0.0);
     }
+    // Offsets from the first pose: identical poses give exactly zero, with no cancellation.
+    let offset = |p: &Pose2| {
+        (
+            p.x - first.x,
+            p.y - first.y,
+            wrap_angle(p.theta - first.theta),
+        )
+    };
     let (mut mx, mut my, mut mt) = (0.0, 0.0, 0.0);
     for (p, w) in poses.iter().zip(weights) {
-        mx += w * p.x;
-        my += w * p.y;
-        mt += w * wrap_angle(p.theta - first.theta);
+        let (ox, oy, ot) = offset(p);
+        mx += w * ox;
+        my += w * oy;
+        mt += w * ot;
     }
     (mx, my, mt) = (mx / total, my / total, mt / total);
     let (mut sxx, mut syy, mut sxy, mut stt) = (0.0, 0.0, 0.0, 0.0);
     for (p, w) in poses.iter().zip(weights) {
-        let (dx, dy) = (p.x - mx, p.y - my);
-        let dt = wrap_angle(p.theta - first.theta) - mt;
+        let (ox, oy, ot) = offset(p);
+        let (dx, dy, dt) = (ox - mx, oy - my, ot - mt);
         sxx += w * dx * dx;
         syy += w * dy * dy;
         sxy += w * dx * dy;
@@ -67,5 +76,8 @@ mod tests {
         assert!((pos - 3.0 * k).abs() < 1e-12, "{pos}");
         assert!((head - 0.2 * k).abs() < 1e-9, "{head}");
         assert_eq!(pose_spread(&poses[..1], &[1.0]), (0.0, 0.0));
+        // Identical poses (as after the first scan): exactly zero, whatever the weights.
+        let same = [Pose2::new(12.345, -6.789, 2.5); 3];
+        assert_eq!(pose_spread(&same, &[0.2, 0.3, 0.5]), (0.0, 0.0));
     }
 }

@@ -259,15 +259,27 @@ def test_run_sim_with_config_file(capsys, tmp_path):
 
 
 @pytest.fixture(scope="module")
-def mistakes(tmp_path_factory, intel_excerpt):  # noqa: F811
+def mistakes(tmp_path_factory):
+    """Bad inputs beside a small valid CARMEN log (written here, so these cases need no
+    shared data): 20 FLASER scans 0.1 m apart, stamps 100-101.9 s."""
     root = tmp_path_factory.mktemp("mistakes")
+    log = root / "small.clf"
+    ranges = " ".join(["2.0"] * 180)
+    log.write_text(
+        "".join(
+            f"FLASER 180 {ranges} {p} {p} {100 + 0.1 * i:.6f} host {0.1 * i:.6f}\n"
+            for i in range(20)
+            for p in [f"{0.1 * i:.3f} 0 0"]
+        )
+    )
     (root / "image.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 4)
     (root / "bad.yaml").write_text("particles: [1\n")
     (root / "unknown.yaml").write_text("warp_drive: 9\n")
     (root / "notes.txt").write_text("hello world\n")
     other = root / "other.relations"
     other.write_text("1.0 2.0 0.1 0 0 0 0 0.01\n")
-    return root, intel_excerpt[0]
+    (root / "readme.tum").write_text("# A title\nSome prose, not poses.\n")
+    return root, log
 
 
 MISTAKES = [
@@ -297,6 +309,7 @@ MISTAKES = [
     ["compare", "{root}/missing.clf"],
     ["eval", "{root}/missing.tum", "--relations", "{root}/other.relations"],
     ["eval", "{root}/notes.txt", "--relations", "{root}/other.relations"],
+    ["eval", "{root}/readme.tum", "--relations", "{root}/other.relations"],
     ["eval", "{log}"],
     ["eval", "{log}", "--truth", "{root}/missing.tum"],
     ["demo", "--particles", "-2"],
@@ -310,6 +323,15 @@ def test_user_mistakes_give_one_line(capsys, mistakes, argv):
     filled = [a.format(root=root, log=log) for a in argv]
     code, _, err = _run(capsys, *filled)
     _assert_one_line_error(code, err)
+
+
+def test_eval_of_prose_names_both_formats(capsys, mistakes):
+    root, _ = mistakes
+    code, _, err = _run(
+        capsys, "eval", f"{root}/readme.tum", "--relations", f"{root}/other.relations"
+    )
+    _assert_one_line_error(code, err)
+    assert "TUM" in err and "CARMEN" in err
 
 
 @pytest.mark.parametrize("value", ["0", "-3"])

@@ -214,7 +214,7 @@ def test_log_latency_is_estimated_unless_given(excerpt_run, intel_excerpt, tmp_p
     assert e is not None and excerpt_run.config.scan_latency == e.seconds
     assert e.pairs > 0 and e.lags.shape == e.disagreement.shape
     row = dict(run_rows(excerpt_run))["scan latency"]
-    assert row.startswith(f"{e.seconds:.3f} s, estimated" if not e.reason else "0 s, estimated")
+    assert row.startswith(f"{e.seconds:.3f} s, estimated")  # 0.000 s when there is no clear one
     # Cached per source and settings: a second method on the same source reuses it.
     again = run_pipeline(excerpt_run.source, method="rbpf", particles=2)
     assert again.latency_estimate is e

@@ -204,7 +204,7 @@ def latency_line(result: PipelineResult) -> str:
     if e is None:
         return f"{result.config.scan_latency:.3f} s"
     if e.reason:
-        return f"0 s, estimated ({e.reason})"
+        return f"{0.0:.3f} s, estimated ({e.reason})"
     return f"{e.seconds:.3f} s, estimated ({e.describe()})"
 
 

@@ -60,7 +60,13 @@ def read_trajectory_file(
     except (OSError, EOFError) as exc:
         raise InputError(f"cannot read {path}: {exc}") from None
     if first[:1].isalpha():
-        source = open_source(str(file), carmen_odometry="as_logged")
+        try:
+            source = open_source(str(file), carmen_odometry="as_logged")
+        except InputError as exc:
+            raise InputError(
+                f"{exc}; a trajectory to score is a TUM file (lines of "
+                "'stamp x y z qx qy qz qw') or a CARMEN log"
+            ) from None
         return source.stamps, source.scan_odometry, source.odometry
     stamps, poses = read_tum_file(file)
     return stamps, poses, None
