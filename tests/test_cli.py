@@ -265,13 +265,11 @@ def mistakes(tmp_path_factory):
     root = tmp_path_factory.mktemp("mistakes")
     log = root / "small.clf"
     ranges = " ".join(["2.0"] * 180)
-    log.write_text(
-        "".join(
-            f"FLASER 180 {ranges} {p} {p} {100 + 0.1 * i:.6f} host {0.1 * i:.6f}\n"
-            for i in range(20)
-            for p in [f"{0.1 * i:.3f} 0 0"]
-        )
-    )
+    lines = []
+    for i in range(20):
+        pose = f"{0.1 * i:.3f} 0 0"  # the laser pose and the odometry pose
+        lines.append(f"FLASER 180 {ranges} {pose} {pose} {100 + 0.1 * i:.6f} host {0.1 * i:.6f}\n")
+    log.write_text("".join(lines))
     (root / "image.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 4)
     (root / "bad.yaml").write_text("particles: [1\n")
     (root / "unknown.yaml").write_text("warp_drive: 9\n")
