@@ -82,6 +82,22 @@ def log_files(parser: argparse.ArgumentParser, args: argparse.Namespace) -> tupl
     return log, relations
 
 
+def run_cli(args: Sequence[str]) -> None:
+    """Runs ``python -m fusion_slam ARGS`` in a subprocess; exits with its stderr on failure."""
+    command = [sys.executable, "-m", "fusion_slam", *args]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(command)} failed:\n{done.stderr}")
+
+
+def publish(text: str, markdown: Path | None) -> None:
+    """Prints a bench's table and, when asked, writes it to the ``markdown`` file."""
+    print(text)
+    if markdown:
+        markdown.parent.mkdir(parents=True, exist_ok=True)
+        markdown.write_text(text + "\n")
+
+
 def run_one(
     log: Path,
     relations: Path,
@@ -95,9 +111,6 @@ def run_one(
     """Runs ``fusion-slam run`` in a subprocess (``extra``: further options); returns its
     summary.json."""
     command = [
-        sys.executable,
-        "-m",
-        "fusion_slam",
         "run",
         str(log),
         "--method",
@@ -116,9 +129,7 @@ def run_one(
         *extra,
     ]
     started = time.perf_counter()
-    done = subprocess.run(command, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise SystemExit(f"{' '.join(command)} failed:\n{done.stderr}")
+    run_cli(command)
     summary = json.loads((out / "summary.json").read_text())
     summary["process_time_s"] = time.perf_counter() - started
     return summary

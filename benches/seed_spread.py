@@ -32,9 +32,10 @@ from pathlib import Path
 import numpy as np
 
 # benches/ is on sys.path when this script runs
-from radish_logs import add_log_options, bench_parser, log_files, run_one
+from radish_logs import add_log_options, bench_parser, log_files, publish, run_one
 
 from fusion_slam.eval import REVISIT_GAP_S, read_relations
+from fusion_slam.eval.relations import nearest_index
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -80,13 +81,7 @@ def spread_at_revisits(diagnostics_csv: Path, relations: Path) -> float:
     if t2.size == 0:
         return math.nan
     order = np.argsort(stamps, kind="stable")
-    sorted_stamps = stamps[order]
-    right = np.clip(np.searchsorted(sorted_stamps, t2), 1, len(sorted_stamps) - 1)
-    left = right - 1
-    nearer = np.where(
-        np.abs(sorted_stamps[left] - t2) <= np.abs(sorted_stamps[right] - t2), left, right
-    )
-    return float(np.mean(spread[order[nearer]]))
+    return float(np.mean(spread[order[nearest_index(stamps[order], t2)]]))
 
 
 def mean_error(
@@ -205,10 +200,7 @@ def main(argv: list[str] | None = None) -> int:
         f"{args.log}, {args.particles} particles, seed{'s' * (len(seeds) > 1)} {named} "
         f"({len(seeds)}), {settings}\n\n" + spread_table(results, args.target)
     )
-    print(text)
-    if args.markdown:
-        args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text(text + "\n")
+    publish(text, args.markdown)
     return 0
 
 

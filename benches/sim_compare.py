@@ -24,13 +24,11 @@ from __future__ import annotations
 
 import json
 import statistics
-import subprocess
-import sys
 from pathlib import Path
 from typing import Any
 
 # benches/ is on sys.path when this script runs
-from radish_logs import bench_parser
+from radish_logs import bench_parser, publish, run_cli
 from seed_spread import parse_seeds
 
 METHODS = ("rbpf", "gmapping", "fusion")
@@ -38,28 +36,24 @@ METHODS = ("rbpf", "gmapping", "fusion")
 
 def compare_once(world: str, seed: int, particles: int, out: Path) -> dict[str, dict[str, Any]]:
     """One ``fusion-slam compare`` run (one filter thread, no figure); its runs by method."""
-    command = [
-        sys.executable,
-        "-m",
-        "fusion_slam",
-        "compare",
-        f"sim:{world}",
-        "--methods",
-        ",".join(METHODS),
-        "--particles",
-        str(particles),
-        "--seed",
-        str(seed),
-        "--threads",
-        "1",
-        "--out",
-        str(out),
-        "--quiet",
-        "--no-figure",
-    ]
-    done = subprocess.run(command, capture_output=True, text=True)
-    if done.returncode != 0:
-        raise SystemExit(f"{' '.join(command)} failed:\n{done.stderr}")
+    run_cli(
+        [
+            "compare",
+            f"sim:{world}",
+            "--methods",
+            ",".join(METHODS),
+            "--particles",
+            str(particles),
+            "--seed",
+            str(seed),
+            "--threads",
+            "1",
+            "--out",
+            str(out),
+            "--quiet",
+            "--no-figure",
+        ]
+    )
     runs = json.loads((out / "compare.json").read_text())["runs"]
     return {r["method"]: r for r in runs}
 
@@ -126,10 +120,7 @@ def main(argv: list[str] | None = None) -> int:
             results[world][seed] = {m: figures(runs[m]) for m in METHODS}
     seeds = ", ".join(map(str, args.seeds))
     text = f"{args.particles} particles, seeds {seeds}, one filter thread\n\n" + table(results)
-    print(text)
-    if args.markdown:
-        args.markdown.parent.mkdir(parents=True, exist_ok=True)
-        args.markdown.write_text(text + "\n")
+    publish(text, args.markdown)
     return 0
 
 

@@ -38,6 +38,7 @@ __all__ = [
     "RelationsResult",
     "read_relations",
     "evaluate_relations",
+    "nearest_index",
 ]
 
 LOCAL_GAP_S = 5.0
@@ -145,7 +146,7 @@ class RelationsResult:
         )
 
 
-def _nearest(sorted_stamps: np.ndarray, query: np.ndarray) -> np.ndarray:
+def nearest_index(sorted_stamps: np.ndarray, query: np.ndarray) -> np.ndarray:
     """Index into ``sorted_stamps`` of the nearest stamp to each query (ties: the earlier)."""
     right = np.clip(np.searchsorted(sorted_stamps, query, side="left"), 1, sorted_stamps.size - 1)
     left = right - 1
@@ -199,7 +200,7 @@ def evaluate_relations(
     estimated = []
     offsets = []
     for times in (relations.t1, relations.t2):
-        index = order[_nearest(sorted_stamps, times)]
+        index = order[nearest_index(sorted_stamps, times)]
         pose = poses[index]
         offset = times - stamps[index]
         far = np.abs(offset) > max_time_offset
