@@ -381,17 +381,19 @@ impl SlamFilter {
             }
             self.last_processed = Some((odom, stamp));
             self.processed_count += 1;
-        } else {
+        }
+        let weights = self.weights();
+        if !process {
             self.diagnostics = StepDiagnostics {
                 processed: false,
-                n_eff: effective_sample_size(&self.weights()),
+                n_eff: effective_sample_size(&weights),
                 ..StepDiagnostics::default()
             };
         }
         let poses: Vec<Pose2> = (0..self.particles.len())
             .map(|i| self.particle_pose_now(i))
             .collect();
-        let (position, heading) = pose_spread(&poses, &self.weights());
+        let (position, heading) = pose_spread(&poses, &weights);
         self.diagnostics.position_spread_m = position;
         self.diagnostics.heading_spread_rad = heading;
         self.diagnostics.step_time_s = started.elapsed().as_secs_f64();
