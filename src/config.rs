@@ -196,6 +196,13 @@ fn non_negative(name: &str, v: f64) -> Result<(), SlamError> {
     }
 }
 
+/// The most particles a filter may have.
+pub const MAX_PARTICLES: usize = 100_000;
+/// The most worker threads (0 = one per core).
+pub const MAX_THREADS: usize = 1024;
+/// The most matcher halvings: after 40 the step is below 1e-13 m.
+pub const MAX_ITERATIONS: usize = 40;
+
 impl SlamConfig {
     /// Checks every value; the message names the parameter and what it must be.
     pub fn validate(&self) -> Result<(), SlamError> {
@@ -204,6 +211,17 @@ impl SlamConfig {
                 "particles must be >= 1, got {}",
                 self.particles
             )));
+        }
+        for (name, value, most) in [
+            ("particles", self.particles, MAX_PARTICLES),
+            ("threads", self.threads, MAX_THREADS),
+            ("iterations", self.iterations as usize, MAX_ITERATIONS),
+        ] {
+            if value > most {
+                return Err(SlamError::config(format!(
+                    "{name} must be <= {most}, got {value}"
+                )));
+            }
         }
         positive("resolution", self.resolution)?;
         if !(self.occ_threshold > 0.0 && self.occ_threshold < 1.0) {

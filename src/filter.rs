@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 use crate::config::{Method, SlamConfig};
 use crate::error::SlamError;
-use crate::grid::OccupancyGrid;
+use crate::grid::{CellRect, OccupancyGrid, MAX_CELL_INDEX, MAX_TILES, TILE_SIDE};
 use crate::laser::{LaserGeometry, PreparedScan};
 use crate::latency::OdometryDelay;
 use crate::likelihood::{BeamEvaluation, BeamModel, BeamModelParams};
@@ -297,12 +297,8 @@ impl SlamFilter {
     }
 
     /// Checks a step's input without changing anything.
-    pub fn validate_step(
-        &self,
-        ranges_len: usize,
-        odom: &Pose2,
-        stamp: f64,
-    ) -> Result<(), SlamError> {
+    pub fn validate_step(&self, ranges: &[f64], odom: &Pose2, stamp: f64) -> Result<(), SlamError> {
+        let ranges_len = ranges.len();
         if ranges_len != self.laser.count() {
             return Err(SlamError::input(format!(
                 "ranges has {ranges_len} values but the laser has {} beams",
@@ -328,6 +324,82 @@ impl SlamFilter {
                 )));
             }
         }
+        self.check_map_extent(ranges, odom)
+    }
+
+    /// Refuses a step after which some particle's map would hold more than [`MAX_TILES`]
+    /// tiles or reach beyond the cell index range. Only an odometry jump or an absurd range
+    /// reading gets there, and either would otherwise exhaust the memory.
+    fn check_map_extent(&self, ranges: &[f64], odom: &Pose2) -> Result<(), SlamError> {
+        let laser = &self.laser;
+        let longest = ranges
+            .iter()
+            .copied()
+            .filter(|r| r.is_finite() && *r > laser.range_min && *r < laser.range_max)
+            .fold(0.0, f64::max);
+        let jump = self.steps.last().map_or(0.0, |prev| {
+            prev.odom.relative(odom).x.hypot(prev.odom.relative(odom).y)
+        });
+        let mut worst: Option<(u64, f64)> = None;
+        let mut check = |pose: Pose2, grid: &OccupancyGrid, margin: f64| -> Result<(), SlamError> {
+            let reach = longest + laser.offset.x.hypot(laser.offset.y) + margin;
+            let res = grid.resolution();
+            let corners = [
+                (pose.x - reach) / res,
+                (pose.y - reach) / res,
+                (pose.x + reach) / res,
+                (pose.y + reach) / res,
+            ];
+            if !corners.iter().all(|c| c.abs() <= MAX_CELL_INDEX) {
+                return Err(SlamError::input(format!(
+                    "this step would put the robot at ({}, {}) m, beyond the map's reach of \
+                     ±{:.0} m from its origin (the odometry moved {} m since the last step): \
+                     check the odometry for a jump",
+                    metres(pose.x),
+                    metres(pose.y),
+                    MAX_CELL_INDEX * res,
+                    metres(jump),
+                )));
+            }
+            let rect = CellRect {
+                min_x: corners[0].floor() as i32,
+                min_y: corners[1].floor() as i32,
+                max_x: corners[2].floor() as i32,
+                max_y: corners[3].floor() as i32,
+            };
+            let tiles = grid.tiles_after_covering(rect);
+            if tiles > MAX_TILES && worst.is_none_or(|w| tiles > w.0) {
+                worst = Some((tiles, res));
+            }
+            Ok(())
+        };
+        match self.last_processed {
+            Some((odom_then, _)) => {
+                let u = odom_then.relative(odom);
+                // The motion model's noise stays well within the motion itself.
+                let margin = 1.0 + u.x.hypot(u.y);
+                for p in &self.particles {
+                    check(p.pose.compose(&u), &p.grid, margin)?;
+                }
+            }
+            None => check(
+                self.initial_pose.unwrap_or(*odom),
+                &self.particles[0].grid,
+                1.0,
+            )?,
+        }
+        if let Some((tiles, res)) = worst {
+            return Err(SlamError::input(format!(
+                "this step would grow the map to {tiles} tiles of {side} m, above the limit of \
+                 {MAX_TILES} (about {km:.1} km × {km:.1} km); the odometry moved {} m since \
+                 the last step and the longest range reading is {} m: check the odometry for a \
+                 jump and the ranges for bad values",
+                metres(jump),
+                metres(longest),
+                side = TILE_SIDE as f64 * res,
+                km = (MAX_TILES as f64).sqrt() * TILE_SIDE as f64 * res / 1000.0,
+            )));
+        }
         Ok(())
     }
 
@@ -348,7 +420,7 @@ impl SlamFilter {
     /// With a `scan_latency`, the odometry used (and recorded) is that at the scan's
     /// acquisition time, interpolated from this and earlier steps' readings.
     pub fn step(&mut self, ranges: &[f64], odom: Pose2, stamp: f64) -> Result<Pose2, SlamError> {
-        self.validate_step(ranges.len(), &odom, stamp)?;
+        self.validate_step(ranges, &odom, stamp)?;
         let started = Instant::now();
         let odom = self.delay.at_scan(stamp, odom);
         let index = self.steps.len();
@@ -615,6 +687,15 @@ impl SlamFilter {
     /// The best particle's map.
     pub fn best_grid(&self) -> &OccupancyGrid {
         &self.particles[self.best_index()].grid
+    }
+}
+
+/// A length for a message: two decimals, or three significant digits when huge.
+fn metres(v: f64) -> String {
+    if v.abs() < 1e6 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.3e}")
     }
 }
 

@@ -15,6 +15,11 @@ pub const TILE_BITS: i32 = 5;
 pub const TILE_SIDE: i32 = 1 << TILE_BITS;
 const TILE_MASK: i32 = TILE_SIDE - 1;
 const TILE_CELLS: usize = (TILE_SIDE * TILE_SIDE) as usize;
+/// The most tiles one grid's rectangle may hold: 2²² pointers (32 MiB per particle), about
+/// 3.3 km × 3.3 km at 0.05 m resolution, or a 100 km × 170 m strip.
+pub const MAX_TILES: u64 = 1 << 22;
+/// Cell indices stay within ±2³⁰, so that index arithmetic cannot overflow `i32`.
+pub const MAX_CELL_INDEX: f64 = (1u64 << 30) as f64;
 
 /// One grid cell's statistics.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -183,51 +188,61 @@ impl OccupancyGrid {
         self.tiles[slot].as_deref()
     }
 
-    /// Grows the tile rectangle (pointers only) so that it covers the cell rectangle.
-    pub fn ensure_covers(&mut self, rect: CellRect) {
-        let ntx0 = rect.min_x >> TILE_BITS;
-        let nty0 = rect.min_y >> TILE_BITS;
-        let ntx1 = rect.max_x >> TILE_BITS;
-        let nty1 = rect.max_y >> TILE_BITS;
-        if self.tw > 0
-            && ntx0 >= self.tx0
-            && nty0 >= self.ty0
-            && ntx1 < self.tx0 + self.tw
-            && nty1 < self.ty0 + self.th
-        {
-            return;
+    /// The tile rectangle `(tx0, ty0, width, height)` that [`ensure_covers`](Self::ensure_covers)
+    /// would make to cover `rect`, or `None` when the current one already does. Computed in
+    /// `i64`, so even a rectangle the grid could never hold gives an answer.
+    fn grown_tiles(&self, rect: CellRect) -> Option<(i64, i64, i64, i64)> {
+        let bits = TILE_BITS as u32;
+        let (ntx0, nty0) = ((rect.min_x >> bits) as i64, (rect.min_y >> bits) as i64);
+        let (ntx1, nty1) = ((rect.max_x >> bits) as i64, (rect.max_y >> bits) as i64);
+        let (tx0, ty0, tw, th) = (
+            self.tx0 as i64,
+            self.ty0 as i64,
+            self.tw as i64,
+            self.th as i64,
+        );
+        if tw > 0 && ntx0 >= tx0 && nty0 >= ty0 && ntx1 < tx0 + tw && nty1 < ty0 + th {
+            return None;
         }
-        let (ax0, ay0, ax1, ay1) = if self.tw == 0 {
+        let (ax0, ay0, ax1, ay1) = if tw == 0 {
             (ntx0, nty0, ntx1, nty1)
         } else {
             // Grow with some slack so a robot driving along does not regrow every scan.
-            let slack_x = (self.tw / 4).max(1);
-            let slack_y = (self.th / 4).max(1);
+            let slack_x = (tw / 4).max(1);
+            let slack_y = (th / 4).max(1);
             (
-                if ntx0 < self.tx0 {
-                    ntx0 - slack_x
-                } else {
-                    self.tx0
-                },
-                if nty0 < self.ty0 {
-                    nty0 - slack_y
-                } else {
-                    self.ty0
-                },
-                if ntx1 >= self.tx0 + self.tw {
+                if ntx0 < tx0 { ntx0 - slack_x } else { tx0 },
+                if nty0 < ty0 { nty0 - slack_y } else { ty0 },
+                if ntx1 >= tx0 + tw {
                     ntx1 + slack_x
                 } else {
-                    self.tx0 + self.tw - 1
+                    tx0 + tw - 1
                 },
-                if nty1 >= self.ty0 + self.th {
+                if nty1 >= ty0 + th {
                     nty1 + slack_y
                 } else {
-                    self.ty0 + self.th - 1
+                    ty0 + th - 1
                 },
             )
         };
-        let nw = ax1 - ax0 + 1;
-        let nh = ay1 - ay0 + 1;
+        Some((ax0, ay0, ax1 - ax0 + 1, ay1 - ay0 + 1))
+    }
+
+    /// Number of tiles the grid's rectangle would hold after covering `rect`.
+    pub fn tiles_after_covering(&self, rect: CellRect) -> u64 {
+        match self.grown_tiles(rect) {
+            Some((_, _, w, h)) => (w as u64).saturating_mul(h as u64),
+            None => self.tiles.len() as u64,
+        }
+    }
+
+    /// Grows the tile rectangle (pointers only) so that it covers the cell rectangle.
+    /// The caller keeps the result within [`MAX_TILES`] (the filter checks every step).
+    pub fn ensure_covers(&mut self, rect: CellRect) {
+        let Some((ax0, ay0, nw, nh)) = self.grown_tiles(rect) else {
+            return;
+        };
+        let (ax0, ay0, nw, nh) = (ax0 as i32, ay0 as i32, nw as i32, nh as i32);
         let mut tiles = vec![None; (nw * nh) as usize];
         for ty in 0..self.th {
             for tx in 0..self.tw {
@@ -478,5 +493,30 @@ mod tests {
         let p = g.probabilities(r);
         assert_eq!(&p[..3], &[0.0, 0.0, 1.0]);
         assert!(p[3].is_nan());
+    }
+
+    #[test]
+    fn tiles_after_covering_predicts_growth_without_growing() {
+        let mut g = OccupancyGrid::new(0.05);
+        let r = |x0, y0, x1, y1| CellRect {
+            min_x: x0,
+            min_y: y0,
+            max_x: x1,
+            max_y: y1,
+        };
+        // Empty grid: exactly the tiles of the rectangle (cells 0..=63 are two tiles wide).
+        assert_eq!(g.tiles_after_covering(r(0, 0, 63, 31)), 2);
+        g.ensure_covers(r(0, 0, 63, 31));
+        // Inside the covered rectangle: no growth, the current slot count.
+        assert_eq!(g.tiles_after_covering(r(1, 1, 60, 30)), 2);
+        // One tile further right: 3 tiles plus a slack of max(2/4, 1) = 1, in one row.
+        let grown = r(0, 0, 64 + 5, 31);
+        assert_eq!(g.tiles_after_covering(grown), 4);
+        g.ensure_covers(grown);
+        assert_eq!(g.tiles_after_covering(r(0, 0, 0, 0)), 4);
+        // Far away it answers without allocating: 2^30 cells is 2^25 tiles per side.
+        let huge = g.tiles_after_covering(r(0, 0, 1 << 30, 1 << 30));
+        assert!(huge > MAX_TILES, "{huge}");
+        assert_eq!(g.tiles_after_covering(r(0, 0, 0, 0)), 4);
     }
 }

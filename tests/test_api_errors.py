@@ -49,6 +49,10 @@ GOOD = np.full(360, 2.0)
         (GOOD, (1.4, 1.0, 0.0), 1.0, ValueError, "decrease"),
         (GOOD, (1.4, 1.0, 0.0), math.nan, ValueError, "finite"),
         (GOOD, (1.4, 1.0, 0.0), "now", TypeError, "stamp"),
+        # Odometry jumps: the map would outgrow memory or the grid's index range.
+        (GOOD, (1e4, 1.0, 0.0), 5.0, ValueError, "limit of 4194304"),
+        (GOOD, (1.4, 1e9, 0.0), 5.0, ValueError, "odometry for a jump"),
+        (GOOD, (1e300, 1.0, 0.0), 5.0, ValueError, "odometry for a jump"),
     ],
 )
 def test_bad_step_input(slam, ranges, odom, stamp, exc, words):
@@ -59,6 +63,36 @@ def test_bad_step_input(slam, ranges, odom, stamp, exc, words):
     # and the filter still works afterwards
     slam.step(GOOD, (1.45, 1.0, 0.0), 6.0)
     assert slam.steps == snap[2] + 1
+
+
+def test_absurd_range_reading_is_refused_not_allocated():
+    # A laser whose range_max is float32's largest (some drivers report it) and one reading
+    # of 100 km: the map would need ~10^10 tiles. The step is refused, the filter kept.
+    laser = LaserSpec(-1.0, 0.01, 201, 0.1, 3.4e38)
+    s = FusionSlam(SlamConfig(particles=3), laser)
+    r = np.full(201, 5.0)
+    for i in range(3):
+        s.step(r, (0.2 * i, 0.0, 0.0), float(i))
+    snap = _snapshot(s)
+    far = r.copy()
+    far[100] = 1e5
+    with pytest.raises(ValueError, match=r"longest range reading is 100000\.00 m"):
+        s.step(far, (0.6, 0.0, 0.0), 3.0)
+    _unchanged(s, snap)
+    s.step(r, (0.6, 0.0, 0.0), 3.0)
+    assert s.steps == 4
+
+
+def test_a_far_but_steady_odometry_frame_is_fine():
+    # UTM-like coordinates (metres from a far origin) are not a jump.
+    s = FusionSlam(SlamConfig(particles=3), LASER)
+    segs = room_segments()
+    for i in range(3):
+        pose = (1.0 + 0.2 * i, 1.0, 0.0)
+        odom = (5e5 + pose[0], 4e6 + pose[1], 0.0)
+        s.step(scan(segs, pose), odom, stamp=float(i))
+    assert s.steps == 3
+    assert np.isfinite(s.trajectory()).all()
 
 
 def test_no_return_values_are_not_errors(slam):
@@ -89,6 +123,11 @@ def test_no_return_values_are_not_errors(slam):
         ({"linear_update": math.nan}, ValueError, "linear_update"),
         ({"fused_weight": 1}, TypeError, "fused_weight"),
         ({"kernel_size": 100}, ValueError, "kernel_size"),
+        ({"particles": 2**40}, ValueError, "particles must be <= 100000"),
+        ({"threads": 100_000}, ValueError, "threads must be <= 1024"),
+        ({"iterations": 41}, ValueError, "iterations must be <= 40"),
+        ({"iterations": 2**40}, ValueError, "iterations must be <= 40"),
+        ({"seed": 2**64}, ValueError, "seed must be <= 18446744073709551615"),
     ],
 )
 def test_invalid_config(kwargs, exc, words):
@@ -110,6 +149,10 @@ def test_core_rejects_invalid_config_even_without_python_checks():
         _core.Filter({"speed": 3}, geometry, None)
     with pytest.raises(TypeError, match="a number"):
         _core.Filter({"resolution": "fine"}, geometry, None)
+    with pytest.raises(ValueError, match="seed.*out of range"):
+        _core.Filter({"seed": 2**64}, geometry, None)
+    with pytest.raises(ValueError, match="threads must be <= 1024"):
+        _core.Filter({"threads": 2**40}, geometry, None)
     with pytest.raises(ValueError, match="laser"):
         _core.Filter({}, (-1.0, 0.0, 200, 0.1, 10.0, 0.0, 0.0, 0.0), None)
     f = _core.Filter({}, geometry, None)

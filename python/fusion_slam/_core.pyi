@@ -22,7 +22,9 @@ class Filter:
         self, ranges: npt.NDArray[np.float64], odom: tuple[float, float, float], stamp: float
     ) -> tuple[float, float, float]:
         """Processes one scan; returns the best pose (x m, y m, theta rad). Releases the GIL."""
-    def validate_step(self, count: int, odom: tuple[float, float, float], stamp: float) -> None: ...
+    def validate_step(
+        self, ranges: npt.NDArray[np.float64], odom: tuple[float, float, float], stamp: float
+    ) -> None: ...
     def trajectory(
         self, particle: int | None, between: str = "smoothed"
     ) -> npt.NDArray[np.float64]:

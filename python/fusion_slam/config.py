@@ -14,6 +14,8 @@ __all__ = ["SlamConfig", "GMAPPING_PARAMETERS", "GMAPPING_NO_EQUIVALENT"]
 Method = Literal["rbpf", "gmapping", "fusion"]
 ResamplerName = Literal["systematic", "residual", "multinomial"]
 
+# Upper bounds of the int fields (the core's limits; the others fit 32 bits).
+_INT_MAX = {"particles": 100_000, "threads": 1024, "iterations": 40, "seed": 2**64 - 1}
 _METHODS = ("rbpf", "gmapping", "fusion")
 _RESAMPLERS = ("systematic", "residual", "multinomial")
 
@@ -157,6 +159,9 @@ class SlamConfig:
                 least = 1 if f.name == "particles" else 0
                 if value < least:
                     raise ValueError(f"SlamConfig.{f.name} must be >= {least}, got {value}")
+                most = _INT_MAX.get(f.name, 2**31 - 1)
+                if value > most:
+                    raise ValueError(f"SlamConfig.{f.name} must be <= {most}, got {value}")
             elif expected == "float":
                 if isinstance(value, bool) or not isinstance(value, (int, float)):
                     raise TypeError(f"SlamConfig.{f.name} must be a number, got {value!r}")

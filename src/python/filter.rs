@@ -6,7 +6,7 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyBool, PyDict, PyInt};
 
 use super::error::{panic_to_py, to_py};
 use crate::config::{Method, SlamConfig};
@@ -22,10 +22,15 @@ fn get<'py, T: FromPyObjectOwned<'py>>(
     what: &str,
 ) -> PyResult<T> {
     value.extract::<T>().map_err(|_| {
-        PyTypeError::new_err(format!(
-            "config {key} must be {what}, got {}",
-            value.repr().map(|r| r.to_string()).unwrap_or_default()
-        ))
+        let repr = value.repr().map(|r| r.to_string()).unwrap_or_default();
+        if value.is_instance_of::<PyInt>() && !value.is_instance_of::<PyBool>() {
+            // An int of the right kind that does not fit: say so, not "must be an int".
+            PyValueError::new_err(format!(
+                "config {key} must be {what}; {repr} is out of range"
+            ))
+        } else {
+            PyTypeError::new_err(format!("config {key} must be {what}, got {repr}"))
+        }
     })
 }
 
@@ -176,14 +181,21 @@ impl PyFilter {
         }
     }
 
-    /// Checks a step's input without changing anything (raises ValueError).
-    fn validate_step(&self, count: usize, odom: (f64, f64, f64), stamp: f64) -> PyResult<()> {
+    /// Checks a step's input without changing anything (raises ValueError): the beam count,
+    /// finite odometry and stamp, non-decreasing stamps, and a map that stays within bounds.
+    fn validate_step(
+        &self,
+        ranges: PyReadonlyArray1<'_, f64>,
+        odom: (f64, f64, f64),
+        stamp: f64,
+    ) -> PyResult<()> {
+        let ranges: Vec<f64> = ranges.as_array().iter().copied().collect();
         let o = Pose2 {
             x: odom.0,
             y: odom.1,
             theta: odom.2,
         };
-        self.inner.validate_step(count, &o, stamp).map_err(to_py)
+        self.inner.validate_step(&ranges, &o, stamp).map_err(to_py)
     }
 
     /// (n, 4) array: stamp s, x m, y m, theta rad of the best particle (or `particle`) for
