@@ -209,3 +209,13 @@ def test_constructor_type_errors():
         FusionSlam({"particles": 3}, LASER)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="initial_pose"):
         FusionSlam(SlamConfig(), LASER, initial_pose=(0.0, 0.0))
+
+
+def test_a_full_turn_is_allowed_give_or_take_half_a_beam():
+    # The TurtleBot3 Gazebo laser: 360 beams from 0 to 6.28319 rad, both ends included.
+    tb3 = LaserSpec(0.0, 6.28319 / 359, 360, 0.12, 3.5)
+    assert tb3.angle_max == pytest.approx(6.28319)
+    inc = 2 * math.pi / 360
+    LaserSpec(0.0, inc, 361, 0.1, 5.0)  # both ends at exactly 2π apart
+    with pytest.raises(ValueError, match="360 degrees"):
+        LaserSpec(0.0, inc, 362, 0.1, 5.0)  # one beam past a full turn

@@ -140,6 +140,60 @@ def test_full_circle_any_count(tmp_path: Path) -> None:
     assert (scan.laser.angle_max - scan.laser.angle_min) == pytest.approx(2 * math.pi - inc)
 
 
+def robotlaser1_line(
+    ranges: list[float], robot: tuple[float, float, float], mount: tuple[float, float, float]
+) -> str:
+    """A ROBOTLASER1 line, poses printed with 6 decimals as CARMEN does."""
+    x, y, th = robot
+    mx, my, mth = mount
+    laser = (
+        x + mx * math.cos(th) - my * math.sin(th),
+        y + mx * math.sin(th) + my * math.cos(th),
+        th + mth,
+    )
+    poses = " ".join(f"{v:.6f}" for v in laser + robot)
+    return (
+        f"ROBOTLASER1 0 -1.570796 3.141593 0.785398 30 0.01 0 {len(ranges)} "
+        + " ".join(f"{r:.3f}" for r in ranges)
+        + f" 0 {poses} 0 0 0 0 0 5.0 h 0\n"
+    )
+
+
+def test_robotlaser1_mounting_offset_is_one_laser_despite_printed_rounding(
+    tmp_path: Path,
+) -> None:
+    # Each line's offset comes from two 6-decimal poses, so it differs by ~1e-6 from line to
+    # line; the reader must still give one laser (the pipeline refuses a changing geometry).
+    mount = (0.25, -0.05, 0.2)
+    lines = [
+        robotlaser1_line([2.0] * 5, (10.0 + 0.37 * i, -3.0 + 0.11 * i, 0.3 * i), mount)
+        for i in range(40)
+    ]
+    path = tmp_path / "mounted.clf"
+    path.write_text("".join(lines))
+    scans = read_carmen(path).scans
+    assert len({id(s.laser) for s in scans}) == 1
+    assert scans[0].laser.offset == pytest.approx(mount, abs=1e-5)
+    # A genuinely different mounting is still a different laser.
+    path.write_text(lines[0] + robotlaser1_line([2.0] * 5, (10.0, -3.0, 0.0), (0.3, 0.0, 0.2)))
+    a, b = read_carmen(path).scans
+    assert a.laser != b.laser and b.laser.offset[0] == pytest.approx(0.3, abs=1e-5)
+
+
+def test_full_circle_as_printed_both_ends(tmp_path: Path) -> None:
+    # 721 beams at 0.5° with both ends, the increment printed with %f: the span is
+    # 6.28344 rad, 2.5e-4 over 2π. That is one turn as far as the laser is concerned.
+    rl = (
+        "ROBOTLASER1 0 -3.141593 6.283185 0.008727 30 0.01 0 721 "
+        + " ".join(["2.5"] * 721)
+        + " 0 0 0 0 0 0 0 0 0 0 0 0 5.0 h 0\n"
+    )
+    path = tmp_path / "full721.clf"
+    path.write_text(rl)
+    (scan,) = read_carmen(path).scans
+    assert scan.laser.count == 721
+
+
 @pytest.mark.parametrize("compress", ["gz", "bz2", "gz-named-clf"])
 def test_compressed_detected_by_magic(tmp_path: Path, compress: str) -> None:
     text = flaser_line([1.0] * 180, (1, 2, 3), 5.0) + "ODOM 1 2 3 0 0 0 5.0 host 0\n"
@@ -163,6 +217,14 @@ def test_compressed_detected_by_magic(tmp_path: Path, compress: str) -> None:
         ("FLASER 0 0 0 0 0 0 0 1.0 h 0\n", "at least one beam"),
         ("ODOM 1 2\n", "at least 8 fields"),
         ("PARAM robot_frontlaser_offset abc h 0\n", "not a number"),
+        # One value more than announced would shift the poses and the stamp by one field.
+        ("FLASER 3 1.0 2.0 3.0 4.0 0 0 0 0 0 0 1.0 h 0\n", "counts do not match"),
+        ("FLASER 3 1.0 2.0 3.0 0 0 0 0 0 0 1.0 h 0 extra\n", "counts do not match"),
+        (
+            "ROBOTLASER1 0 -1.57 3.14 1.57 30 0.01 0 3 1 2 3 2 0.5 0.5 0.5 "
+            + "0 0 0 0 0 0 0 0 0 0 0 7.0 h 0\n",
+            "3 beams and 2 remissions announced",
+        ),
     ],
 )
 def test_malformed_line_raises_with_location(tmp_path: Path, line: str, message: str) -> None:

@@ -57,10 +57,14 @@ class LaserSpec:
             raise ValueError(f"LaserSpec.count must be >= 1, got {self.count}")
         if self.angle_increment == 0.0:
             raise ValueError("LaserSpec.angle_increment must be non-zero (radians)")
-        if abs(self.angle_increment) * (self.count - 1) > 2.0 * math.pi + 1e-9:
+        # Up to a full turn, give or take half a beam: drivers and logs round the increment
+        # (the TurtleBot3 Gazebo laser's 360 beams run from 0 to 6.28319 rad, both ends
+        # included; a CARMEN log prints 0.5° as 0.008727 rad).
+        span = abs(self.angle_increment) * (self.count - 1)
+        if span > 2.0 * math.pi + 0.5 * abs(self.angle_increment):
             raise ValueError(
                 "LaserSpec covers more than 360 degrees: |angle_increment| * (count - 1) = "
-                f"{abs(self.angle_increment) * (self.count - 1)} rad"
+                f"{span} rad"
             )
         if self.range_min < 0.0:
             raise ValueError(f"LaserSpec.range_min must be >= 0 metres, got {self.range_min}")

@@ -203,6 +203,7 @@ class _Parser:
         self.skipped: dict[str, int] = {}
         self._flaser_offset = [0.0, 0.0, 0.0]
         self._flaser_specs: dict[int, LaserSpec] = {}
+        self._robotlaser_spec: LaserSpec | None = None
 
     def messages(self) -> Iterator[tuple[str, object]]:
         """Yield ``(kind, value)``: ``("scan", LaserScanRecord)``, ``("odom", row)``,
@@ -269,6 +270,7 @@ class _Parser:
             raise _MalformedLine(
                 f"{count} beams need {end + 7} fields up to the ipc timestamp, got {len(tokens)}"
             )
+        _check_tail(tokens, end + 7, f"{count} beams")
         ranges = _floats(tokens[2:end], "range")
         numbers = [_finite(t, "pose/timestamp") for t in tokens[end : end + 7]]
         spec = self._flaser_specs.get(count)
@@ -300,6 +302,7 @@ class _Parser:
             raise _MalformedLine(
                 f"expected {tail + 12} fields up to the ipc timestamp, got {len(tokens)}"
             )
+        _check_tail(tokens, tail + 12, f"{count} beams and {n_remissions} remissions")
         numbers = [_finite(t, "pose/timestamp") for t in tokens[tail : tail + 12]]
         laser_pose = np.array(numbers[0:3])
         robot_pose = np.array(numbers[3:6])
@@ -312,13 +315,15 @@ class _Parser:
             raise _MalformedLine(f"max_range must be positive, got {max_range}")
         offset = relative(robot_pose, laser_pose)
         try:
-            spec = LaserSpec(
-                angle_min=float(wrap_angle(start_angle)),
-                angle_increment=resolution,
-                count=count,
-                range_min=0.0,
-                range_max=max_range,
-                offset=(float(offset[0]), float(offset[1]), float(offset[2])),
+            spec = self._same_laser(
+                LaserSpec(
+                    angle_min=float(wrap_angle(start_angle)),
+                    angle_increment=resolution,
+                    count=count,
+                    range_min=0.0,
+                    range_max=max_range,
+                    offset=(float(offset[0]), float(offset[1]), float(offset[2])),
+                )
             )
         except (ValueError, TypeError) as exc:
             raise _MalformedLine(str(exc)) from None
@@ -326,6 +331,23 @@ class _Parser:
             stamp=stamp, ranges=ranges, odom=tuple(robot_pose.tolist()), laser=spec
         )
         return ("scan", record)
+
+    def _same_laser(self, spec: LaserSpec) -> LaserSpec:
+        """The previous ROBOTLASER1 scan's spec when ``spec`` differs from it only by the
+        rounding of the printed poses its mounting offset comes from (within 1e-4 m and
+        rad), so that one laser gives one geometry; else ``spec``."""
+        last = self._robotlaser_spec
+        if (
+            last is not None
+            and (last.angle_min, last.angle_increment, last.count, last.range_max)
+            == (spec.angle_min, spec.angle_increment, spec.count, spec.range_max)
+            and abs(last.offset[0] - spec.offset[0]) <= 1e-4
+            and abs(last.offset[1] - spec.offset[1]) <= 1e-4
+            and abs(math.remainder(last.offset[2] - spec.offset[2], 2.0 * math.pi)) <= 1e-4
+        ):
+            return last
+        self._robotlaser_spec = spec
+        return spec
 
     def _pose_line(self, tokens: list[str]) -> tuple[str, object]:
         """ODOM and TRUEPOS: a pose (x, y, theta) first, the ipc timestamp 7th."""
@@ -344,6 +366,19 @@ class _Parser:
         "ODOM": _pose_line,
         "TRUEPOS": _pose_line,
     }
+
+
+def _check_tail(tokens: list[str], after_stamp: int, announced: str) -> None:
+    """After the ipc timestamp a line has nothing or ``hostname logger_timestamp``. Anything
+    else means the announced counts do not match the fields (a value too many or too few
+    would shift the poses and the stamp silently)."""
+    tail = tokens[after_stamp:]
+    if not tail or (len(tail) == 2 and _is_float(tail[1])):
+        return
+    raise _MalformedLine(
+        f"{announced} announced, but {len(tail)} field(s) follow the ipc timestamp where "
+        "'hostname logger_timestamp' (or nothing) should: the counts do not match the values"
+    )
 
 
 def _finite(token: str, what: str) -> float:
