@@ -255,6 +255,24 @@ def test_run_sim_with_config_file(capsys, tmp_path):
     assert "ATE RMSE" in stdout
 
 
+def test_a_log_without_any_return_warns_and_writes_no_map(capsys, tmp_path):
+    # Every range is 0 (no return): the run finishes, says the map is empty, and writes no
+    # map file that map_server could not load.
+    log = tmp_path / "blind.clf"
+    zeros = " ".join(["0.0"] * 180)
+    log.write_text(
+        "".join(
+            f"FLASER 180 {zeros} {0.1 * i:.3f} 0 0 {0.1 * i:.3f} 0 0 {100 + 0.1 * i:.6f} h 0\n"
+            for i in range(10)
+        )
+    )
+    out = tmp_path / "out"
+    code, _, err = _run(capsys, "run", str(log), "--out", str(out), "--scan-latency", "0")
+    assert code == 0, err
+    assert "the map is empty" in err
+    assert not (out / "map.pgm").exists() and (out / "trajectory.tum").exists()
+
+
 # -- user mistakes ---------------------------------------------------------------------------
 
 
@@ -337,6 +355,14 @@ def test_particle_count_error_names_the_bound(capsys, value):
     code, _, err = _run(capsys, "run", "sim:turtlebot3_world", "--set", f"particles={value}")
     _assert_one_line_error(code, err)
     assert f"particles must be >= 1, got {value}" in err
+
+
+def test_set_reads_exponent_floats(capsys):
+    from fusion_slam.cli import _assignment
+
+    assert _assignment("linear_update=1e-1") == ("linear_update", 0.1)
+    assert _assignment("scan_latency=2E-3") == ("scan_latency", 0.002)
+    assert _assignment("method=rbpf") == ("method", "rbpf")
 
 
 def test_method_in_set_points_to_the_option(capsys):

@@ -42,6 +42,15 @@ def test_distance_transform_matches_brute_force() -> None:
     assert np.all(np.isinf(distance_transform(np.zeros((3, 4), dtype=bool))))
 
 
+def test_an_empty_estimate_scores_nothing_and_does_not_fail() -> None:
+    # No scan had a return: nothing occupied, no true cell observed.
+    result = map_accuracy(Grid(np.zeros((0, 0), dtype=np.int8)), Grid(world()))
+    assert math.isnan(result.precision) and math.isnan(result.recall)
+    assert result.f1 is not None and math.isnan(result.f1)
+    assert (result.estimated_occupied, result.true_occupied, result.true_observable) == (0, 30, 0)
+    assert result.distance is None
+
+
 def test_identical_maps_are_perfect() -> None:
     truth = Grid(world())
     result = map_accuracy(Grid(world()), truth)

@@ -104,6 +104,17 @@ def test_config_file_styles(tmp_path):
     assert load_config_file(keyed) == ("slam", {"resolution": 0.1})
 
 
+def test_config_file_reads_exponent_floats_without_a_dot(tmp_path):
+    # YAML 1.2 (ROS 2's parameter files): 1e-1 is a number; PyYAML's YAML 1.1 says string.
+    f = tmp_path / "exp.yaml"
+    f.write_text("linear_update: 1e-1\nresolution: 5E-2\nscore_sigma: .5e-1\n")
+    assert load_config_file(f) == (
+        "slam",
+        {"linear_update": 0.1, "resolution": 0.05, "score_sigma": 0.05},
+    )
+    assert build_config(config_file=f).linear_update == 0.1
+
+
 def test_build_config_precedence(tmp_path):
     gm = tmp_path / "gm.yaml"
     gm.write_text("particles: 12\nlinearUpdate: 0.4\nsrr: 0.2\n")

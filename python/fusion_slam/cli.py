@@ -116,11 +116,13 @@ def _method_list(text: str) -> list[str]:
 def _assignment(text: str) -> tuple[str, Any]:
     import yaml
 
+    from fusion_slam.yaml_numbers import load_yaml
+
     name, sep, value = text.partition("=")
     if not sep or not name.strip():
         raise argparse.ArgumentTypeError(f"expected NAME=VALUE, got {text!r}")
     try:
-        parsed = yaml.safe_load(value)
+        parsed = load_yaml(value)
     except yaml.YAMLError:
         parsed = value
     return name.strip(), parsed

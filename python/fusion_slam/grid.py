@@ -99,7 +99,12 @@ class OccupancyGrid:
     def save(self, path: str | os.PathLike[str]) -> tuple[Path, Path]:
         """Writes ROS map_server files ``path.pgm`` and ``path.yaml`` (a ``.pgm``/``.yaml``
         suffix on ``path`` is dropped). Pixels: occupied 0, free 254, unknown 205, top row = the
-        highest y, as map_saver writes them. Returns the two paths."""
+        highest y, as map_saver writes them. Returns the two paths. Raises ``ValueError`` for
+        an empty map."""
+        if self.data.size == 0:
+            raise ValueError(
+                "the map is empty (no scan had a return): map_server cannot load a 0 x 0 image"
+            )
         base = Path(path)
         if base.suffix in (".pgm", ".yaml", ".yml"):
             base = base.with_suffix("")
@@ -131,10 +136,10 @@ class OccupancyGrid:
     def load(cls, yaml_path: str | os.PathLike[str]) -> OccupancyGrid:
         """Reads a ROS map_server YAML + PGM pair (trinary interpretation, as map_server's
         default mode): occupied 100, free 0, unknown -1."""
-        import yaml
+        from fusion_slam.yaml_numbers import load_yaml
 
         yaml_path = Path(yaml_path)
-        meta = yaml.safe_load(yaml_path.read_text())
+        meta = load_yaml(yaml_path.read_text())
         for key in ("image", "resolution", "origin"):
             if key not in meta:
                 raise ValueError(f"{yaml_path}: map YAML lacks {key!r}")

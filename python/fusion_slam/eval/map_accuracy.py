@@ -92,7 +92,7 @@ class _Grid:
     origin: tuple[float, float, float]
 
 
-def _as_grid(grid: GridLike, name: str) -> _Grid:
+def _as_grid(grid: GridLike, name: str, *, allow_empty: bool = False) -> _Grid:
     try:
         data = np.asarray(grid.data)
         resolution = float(grid.resolution)
@@ -101,7 +101,7 @@ def _as_grid(grid: GridLike, name: str) -> _Grid:
         raise TypeError(f"{name} needs .data, .resolution and .origin attributes: {exc}") from None
     if len(origin) == 2:
         origin = (*origin, 0.0)
-    if data.ndim != 2 or data.size == 0:
+    if data.ndim != 2 or (data.size == 0 and not allow_empty):
         raise ValueError(f"{name}.data must be a non-empty 2-D array, got shape {data.shape}")
     if not np.issubdtype(data.dtype, np.integer):
         raise ValueError(f"{name}.data must hold integers (-1, 0..100), got {data.dtype}")
@@ -183,11 +183,13 @@ def map_accuracy(
         raise ValueError(f"tolerance must be >= 0 metres, got {tolerance}")
     if not 0.0 <= occupied_threshold < 1.0:
         raise ValueError(f"occupied_threshold must be in [0, 1), got {occupied_threshold}")
-    est = _as_grid(estimate, "estimate")
+    # An empty estimate (no scan had a return) is scored, as mapping nothing: no precision
+    # or recall to speak of (NaN), zero occupied cells.
+    est = _as_grid(estimate, "estimate", allow_empty=True)
     limit = 100.0 * occupied_threshold
     est_occupied = est.data > limit
     est_rows, est_cols = np.nonzero(est_occupied)
-    est_points = cell_centres(est, est_rows, est_cols)
+    est_points = cell_centres(est, est_rows, est_cols) if est.data.size else np.empty((0, 2))
 
     true_grid = _as_grid(truth, "truth") if truth is not None else None
     if surface_distance is not None:
@@ -218,8 +220,11 @@ def map_accuracy(
         true_rows, true_cols = np.nonzero(true_grid.data > limit)
         true_points = cell_centres(true_grid, true_rows, true_cols)
         true_count = int(true_points.shape[0])
-        to_known = _distance_to_cells(est, est.data >= 0, true_points)
-        observable = to_known <= tolerance + slack
+        if est.data.size:
+            to_known = _distance_to_cells(est, est.data >= 0, true_points)
+            observable = to_known <= tolerance + slack
+        else:
+            observable = np.zeros(true_count, dtype=bool)
         observable_count = int(observable.sum())
         if observable_count:
             to_estimate = _distance_to_cells(est, est_occupied, true_points[observable])

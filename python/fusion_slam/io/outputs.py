@@ -19,6 +19,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import warnings
 from collections.abc import Collection
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -178,9 +179,17 @@ def write_outputs(
     if "corrected" in wanted and flaser_geometry(result.source.laser):
         written["corrected"] = out / "corrected.clf"
         write_carmen_corrected(written["corrected"], stamps, result.poses, result.source.scans)
-    if "map" in wanted or "map_yaml" in wanted:
+    empty_map = result.grid.data.size == 0
+    if empty_map and wanted & {"map", "map_yaml", "figure"}:
+        warnings.warn(
+            "the map is empty (no scan had a return): map.pgm, map.yaml and map.png were not "
+            "written",
+            UserWarning,
+            stacklevel=2,
+        )
+    if ("map" in wanted or "map_yaml" in wanted) and not empty_map:
         written["map"], written["map_yaml"] = result.grid.save(out / "map")
-    if figure and "figure" in wanted:
+    if figure and "figure" in wanted and not empty_map:
         tracks: dict[str, np.ndarray] = {"odometry": result.odometry}
         if truth is not None:
             tracks["true"] = truth

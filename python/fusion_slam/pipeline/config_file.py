@@ -28,6 +28,7 @@ import yaml
 
 from fusion_slam.config import GMAPPING_NO_EQUIVALENT, GMAPPING_PARAMETERS, SlamConfig
 from fusion_slam.pipeline.errors import InputError
+from fusion_slam.yaml_numbers import load_yaml
 
 __all__ = [
     "load_config_file",
@@ -73,7 +74,7 @@ def _read_yaml(path: Path) -> Mapping[str, Any]:
     except (IsADirectoryError, PermissionError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read config file {path}: {exc}") from None
     try:
-        data = yaml.safe_load(text)
+        data = load_yaml(text)
     except yaml.YAMLError as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else "syntax error"
         raise InputError(f"{path}: not valid YAML ({first})") from None
