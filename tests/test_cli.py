@@ -273,6 +273,25 @@ def test_a_log_without_any_return_warns_and_writes_no_map(capsys, tmp_path):
     assert not (out / "map.pgm").exists() and (out / "trajectory.tum").exists()
 
 
+def test_partial_ground_truth_is_named_not_silently_dropped(capsys, tmp_path):
+    # TRUEPOS lines from the third scan on: the run says how much they cover.
+    log = tmp_path / "late_truth.clf"
+    ranges = " ".join(["2.0"] * 180)
+    lines = []
+    for i in range(10):
+        t = 100 + 0.1 * i
+        p = f"{0.1 * i:.3f} 0 0"
+        lines.append(f"FLASER 180 {ranges} {p} {p} {t:.6f} h 0\n")
+        if i >= 2:
+            lines.append(f"TRUEPOS {p} {p} {t:.6f} h 0\n")
+    log.write_text("".join(lines))
+    code, _, err = _run(
+        capsys, "run", str(log), "--out", str(tmp_path / "o"), "--scan-latency", "0"
+    )
+    assert code == 0, err
+    assert "covers 8 of 10 scans, those from 100.200 to 100.900 s" in err
+
+
 # -- user mistakes ---------------------------------------------------------------------------
 
 

@@ -234,6 +234,19 @@ def test_malformed_line_raises_with_location(tmp_path: Path, line: str, message:
         read_carmen(path)
 
 
+def test_a_cut_short_compressed_log_is_an_error_or_keeps_what_was_read(tmp_path: Path) -> None:
+    text = "".join(f"FLASER 3 1 2 3 {i} 0 0 {i} 0 0 {i}.0 h 0\n" for i in range(20000))
+    data = gzip.compress(text.encode())
+    path = tmp_path / "cut.clf.gz"
+    path.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match=r"cut\.clf\.gz: the file is damaged or cut short"):
+        read_carmen(path)
+    with pytest.warns(UserWarning, match="the lines before it were read"):
+        log = read_carmen(path, on_error="skip")
+    assert 1000 < len(log.scans) < 20000
+    assert log.scan_stamps()[:3].tolist() == [0.0, 1.0, 2.0]
+
+
 def test_malformed_lines_can_be_skipped_and_counted(tmp_path: Path) -> None:
     path = tmp_path / "bad.clf"
     path.write_text(
@@ -282,11 +295,28 @@ def test_write_corrected_round_trip(tmp_path: Path) -> None:
     assert float(first[188]) == pytest.approx(stamps[0], abs=1e-6)
 
 
+def test_write_corrected_keeps_the_laser_mounting(tmp_path: Path) -> None:
+    stamps = [1.0, 2.0]
+    poses = np.array([[0.0, 0.0, 0.0], [0.5, 0.1, 0.2]])
+    out = tmp_path / "mounted.clf"
+    write_carmen_corrected(out, stamps, poses, [np.ones(181)] * 2, laser_offset=(0.3, -0.02, 0.1))
+    again = read_carmen(out)
+    assert again.scans[0].laser.offset == pytest.approx((0.3, -0.02, 0.1))
+    assert again.scan_odometry() == pytest.approx(poses, abs=1e-6)
+    # No offset, no PARAM line (the file stays what the evaluation tools expect).
+    write_carmen_corrected(out, stamps, poses, [np.ones(181)] * 2)
+    assert "PARAM" not in out.read_text()
+
+
 def test_write_corrected_rejects_mismatch(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="one scan per stamp"):
         write_carmen_corrected(tmp_path / "x.clf", [1.0, 2.0], np.zeros((2, 3)), [np.ones(3)])
     with pytest.raises(ValueError, match="poses must have shape"):
         write_carmen_corrected(tmp_path / "x.clf", [1.0], np.zeros((2, 3)), [np.ones(3)])
+    with pytest.raises(ValueError, match="one laser gives one beam count"):
+        write_carmen_corrected(tmp_path / "x.clf", [1.0, 2.0], np.zeros((2, 3)), [[1.0], [1, 2]])
+    with pytest.raises(ValueError, match="1-D"):
+        write_carmen_corrected(tmp_path / "x.clf", [1.0], np.zeros((1, 3)), [np.ones((2, 2))])
 
 
 def odom_line(pose: tuple[float, float, float], stamp: float) -> str:

@@ -104,6 +104,7 @@ def write_bag(
     use_tf: bool,
     extra_scan_topic: bool = False,
     mount_on_tf: bool = False,
+    second_child: bool = False,
 ) -> None:
     m = Messages(ros1)
     writer: Any = Writer1(path) if ros1 else _writer2(path)
@@ -130,6 +131,9 @@ def write_bag(
                 if use_tf:
                     msg = m.tf(stamp, "odom", "base_link", *odom_pose(stamp))
                     writer.write(odom_conn, ns, m.serialize(msg, TF))
+                    if second_child:  # a second frame under odom, e.g. a tracked marker
+                        marker = m.tf(stamp, "odom", "marker", 1.0, 2.0, 0.0)
+                        writer.write(odom_conn, ns, m.serialize(marker, TF))
                 else:
                     writer.write(
                         odom_conn, ns, m.serialize(m.odometry(stamp, *odom_pose(stamp)), ODOM)
@@ -189,6 +193,32 @@ def test_topic_selection(tmp_path: Path) -> None:
         read_bag(path, scan_topic="/odom")
     with pytest.raises(ValueError, match="no odometry"):
         read_bag(path, scan_topic="/scan", odometry="tf")
+
+
+def test_cli_base_frame_picks_the_robot_among_two_children_of_odom(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fusion_slam.cli import main
+
+    path = tmp_path / "two_children"
+    write_bag(path, ros1=False, use_tf=True, second_child=True)
+    args = ["run", str(path), "--scan-latency", "0", "--particles", "2"]
+    assert main([*args, "--out", str(tmp_path / "a")]) == 1
+    err = capsys.readouterr().err
+    assert "['base_link', 'marker']" in err and "--base-frame" in err
+    assert main([*args, "--out", str(tmp_path / "b"), "--base-frame", "base_link"]) == 0
+    captured = capsys.readouterr()
+    assert "/tf odom -> base_link" in captured.out
+    # The bag's last scan lies beyond the odometry: the run says it was dropped.
+    assert "1 scan(s) on /scan lie outside the odometry's time span" in captured.err
+
+
+def test_damaged_bag_is_a_value_error(tmp_path: Path) -> None:
+    # rosbags raises its own exception types; read_bag promises ValueError.
+    junk = tmp_path / "junk.bag"
+    junk.write_bytes(b"#ROSBAG V2.0\n" + bytes(50))
+    with pytest.raises(ValueError, match="junk.bag: cannot read the bag"):
+        read_bag(junk)
 
 
 def test_missing_bag(tmp_path: Path) -> None:

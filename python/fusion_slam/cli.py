@@ -236,6 +236,11 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
             help="a bag's Odometry topic (default: the only one, else odom -> base on /tf)",
         )
         g.add_argument(
+            "--base-frame",
+            metavar="FRAME",
+            help="a bag's robot frame for odometry from /tf (default: the only child of odom)",
+        )
+        g.add_argument(
             "--carmen-odometry",
             choices=ODOMETRY_MODES,
             default="auto",
@@ -410,6 +415,7 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "sim_seed": args.sim_seed,
         "scan_topic": getattr(args, "scan_topic", None),
         "odom_topic": getattr(args, "odom_topic", None),
+        "base_frame": getattr(args, "base_frame", None),
         "carmen_odometry": getattr(args, "carmen_odometry", "auto"),
         "scan_latency": getattr(args, "scan_latency", "auto"),
         "progress": _progress_wanted(args),
@@ -433,6 +439,7 @@ def _open_input(spec: str, args: argparse.Namespace) -> Source:
         route=args.route,
         scan_topic=getattr(args, "scan_topic", None),
         odom_topic=getattr(args, "odom_topic", None),
+        base_frame=getattr(args, "base_frame", None),
         carmen_odometry=getattr(args, "carmen_odometry", "auto"),
     )
 

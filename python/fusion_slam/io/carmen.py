@@ -71,7 +71,7 @@ import dataclasses
 import math
 import os
 import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal, get_args
@@ -209,7 +209,7 @@ class _Parser:
         """Yield ``(kind, value)``: ``("scan", LaserScanRecord)``, ``("odom", row)``,
         ``("truepos", row)``; PARAM lines only update state."""
         with open_text(self.path) as stream:
-            for lineno, line in enumerate(stream, start=1):
+            for lineno, line in self._lines(stream):
                 tokens = line.split()
                 if not tokens:
                     continue
@@ -237,6 +237,20 @@ class _Parser:
             warnings.warn(
                 f"{self.path}: skipped {bad} malformed line(s)", UserWarning, stacklevel=3
             )
+
+    def _lines(self, stream: Iterable[str]) -> Iterator[tuple[int, str]]:
+        """Numbered lines; a damaged or truncated compressed stream ends them with a
+        ``ValueError`` naming the last good line, or, with ``on_error="skip"``, with a
+        warning (the messages read before it are kept)."""
+        lineno = 0
+        try:
+            for lineno, line in enumerate(stream, start=1):
+                yield lineno, line
+        except (EOFError, OSError) as exc:
+            message = f"{self.path}: the file is damaged or cut short after line {lineno}: {exc}"
+            if self.on_error == "raise":
+                raise ValueError(message) from None
+            warnings.warn(f"{message}; the lines before it were read", UserWarning, stacklevel=4)
 
     def _count(self, name: str) -> None:
         self.skipped[name] = self.skipped.get(name, 0) + 1
@@ -612,12 +626,16 @@ def write_carmen_corrected(
     scans: Sequence[LaserScanRecord] | Sequence[np.ndarray],
     *,
     hostname: str = "fusion_slam",
+    laser_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
 ) -> None:
     """Write a CARMEN log of corrected poses: one FLASER line per scan.
 
     Each line carries the scan's ranges, the estimated robot pose in *both* pose triples and
     the original ipc timestamp — what the Freiburg SLAM evaluation tools read. Non-finite
-    ranges are written as 0.0 (a no-return for any CARMEN reader).
+    ranges are written as 0.0 (a no-return for any CARMEN reader). A non-zero
+    ``laser_offset`` (the laser's pose on the robot: forward m, left m, yaw rad) is written
+    as the three ``PARAM robot_frontlaser_*`` lines first, so that reading the file back
+    gives the scans their mounting again.
 
     Args:
         path: output file (plain text).
@@ -625,6 +643,7 @@ def write_carmen_corrected(
         poses: estimated robot poses, shape (n, 3): x m, y m, theta rad (wrapped on output).
         scans: n scan records (their ``ranges`` are written) or n range arrays, metres.
         hostname: the hostname field.
+        laser_offset: the laser's mounting pose on the robot.
     """
     stamps_arr = np.asarray(stamps, dtype=np.float64)
     poses_arr = np.asarray(poses, dtype=np.float64)
@@ -641,6 +660,21 @@ def write_carmen_corrected(
         raise ValueError("poses and stamps must be finite")
     if not hostname or any(c.isspace() for c in hostname):
         raise ValueError(f"hostname must be one non-empty word, got {hostname!r}")
+    offset = tuple(float(v) for v in laser_offset)
+    if len(offset) != 3 or not all(math.isfinite(v) for v in offset):
+        raise ValueError(f"laser_offset must be 3 finite numbers, got {laser_offset!r}")
+    all_ranges = [
+        np.asarray(scan.ranges if isinstance(scan, LaserScanRecord) else scan, dtype=np.float64)
+        for scan in scans
+    ]
+    for i, ranges in enumerate(all_ranges):
+        if ranges.ndim != 1 or ranges.size == 0:
+            raise ValueError(f"scan {i}: ranges must be 1-D and non-empty, got {ranges.shape}")
+        if ranges.size != all_ranges[0].size:
+            raise ValueError(
+                f"scan {i} has {ranges.size} ranges and scan 0 {all_ranges[0].size}: one laser "
+                "gives one beam count"
+            )
     start = stamps_arr[0] if n else 0.0
     with open(path, "w", encoding="utf-8") as out:
         out.write("# corrected poses written by fusion_slam\n")
@@ -648,10 +682,13 @@ def write_carmen_corrected(
             "# FLASER num_readings [range_readings] x y theta odom_x odom_y odom_theta "
             "ipc_timestamp ipc_hostname logger_timestamp\n"
         )
+        if any(offset):
+            names = ("offset", "side_offset", "angular_offset")
+            for name, value in zip(names, offset, strict=True):
+                out.write(f"PARAM robot_frontlaser_{name} {value!r} {hostname} 0.0\n")
         for i in range(n):
-            scan = scans[i]
-            ranges = scan.ranges if isinstance(scan, LaserScanRecord) else np.asarray(scan)
-            ranges = np.where(np.isfinite(ranges), ranges, 0.0).ravel()
+            ranges = all_ranges[i]
+            ranges = np.where(np.isfinite(ranges), ranges, 0.0)
             x, y = poses_arr[i, 0], poses_arr[i, 1]
             theta = float(wrap_angle(poses_arr[i, 2]))
             pose = f"{x:.6f} {y:.6f} {theta:.6f}"

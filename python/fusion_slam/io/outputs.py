@@ -178,7 +178,13 @@ def write_outputs(
         write_tum(written["truth"], stamps, truth)
     if "corrected" in wanted and flaser_geometry(result.source.laser):
         written["corrected"] = out / "corrected.clf"
-        write_carmen_corrected(written["corrected"], stamps, result.poses, result.source.scans)
+        write_carmen_corrected(
+            written["corrected"],
+            stamps,
+            result.poses,
+            result.source.scans,
+            laser_offset=result.source.laser.offset,
+        )
     empty_map = result.grid.data.size == 0
     if empty_map and wanted & {"map", "map_yaml", "figure"}:
         warnings.warn(

@@ -22,6 +22,8 @@ Choices:
 from __future__ import annotations
 
 import os
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -61,6 +63,17 @@ class BagLog:
     odometry_source: str
     laser_offset_source: str
     dropped_scans: int
+
+
+@contextmanager
+def _as_value_errors(bag_path: Path) -> Iterator[None]:
+    """Turns rosbags' own exception types (a damaged or non-bag file) into ``ValueError``."""
+    try:
+        yield
+    except Exception as exc:
+        if type(exc).__module__.startswith("rosbags"):
+            raise ValueError(f"{bag_path}: cannot read the bag: {exc}") from exc
+        raise
 
 
 def _require_rosbags() -> tuple[Any, Any, Any]:
@@ -141,7 +154,8 @@ def read_bag(
     if not bag_path.exists():
         raise FileNotFoundError(f"no bag at {bag_path}")
 
-    with any_reader([bag_path], default_typestore=get_typestore(stores.LATEST)) as reader:
+    typestore = get_typestore(stores.LATEST)
+    with _as_value_errors(bag_path), any_reader([bag_path], default_typestore=typestore) as reader:
         by_type: dict[str, list[str]] = {}
         for conn in reader.connections:
             topics = by_type.setdefault(conn.msgtype, [])
@@ -209,7 +223,7 @@ def read_bag(
         else:
             raise ValueError(
                 f"{bag_path}: cannot tell the robot frame among the children of {odom_frame!r} "
-                f"on /tf: {children}; pass base_frame="
+                f"on /tf: {children}; pass base_frame= (--base-frame on the command line)"
             )
         odom_rows = dynamic[(odom_frame, base)]
         source = f"/tf {odom_frame} -> {base}"

@@ -224,6 +224,7 @@ def run_pipeline(
     scan_topic: str | None = None,
     odom_topic: str | None = None,
     carmen_odometry: str = "auto",
+    base_frame: str | None = None,
     scan_latency: float | str = "auto",
     progress: bool = False,
 ) -> PipelineResult:
@@ -246,6 +247,7 @@ def run_pipeline(
         route: simulator route name (``sim:`` only).
         sim_seed: the simulator's seed (``None`` = ``seed``).
         scan_topic, odom_topic: a bag's LaserScan and Odometry topics (``None``: the only one).
+        base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only one).
         carmen_odometry: a CARMEN log's scan odometry: ``auto``, ``interpolate`` or
             ``as_logged`` (see :func:`fusion_slam.io.read_carmen`).
         scan_latency: seconds between a scan's acquisition and its stamp, or ``"auto"``
@@ -277,6 +279,7 @@ def run_pipeline(
             scan_topic=scan_topic,
             odom_topic=odom_topic,
             carmen_odometry=carmen_odometry,
+            base_frame=base_frame,
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part

@@ -104,8 +104,20 @@ def _odometry_table(scans: list[LaserScanRecord]) -> np.ndarray:
 
 
 def _truth_of(scans: list[LaserScanRecord]) -> np.ndarray | None:
-    if scans and all(s.truth is not None for s in scans):
+    """The true pose of every scan, or ``None`` (with a warning when only some have one:
+    ATE, RPE and the run's initial pose need all of them)."""
+    covered = [i for i, s in enumerate(scans) if s.truth is not None]
+    if scans and len(covered) == len(scans):
         return np.array([s.truth for s in scans], dtype=np.float64).reshape(-1, 3)
+    if covered:
+        first, last = scans[covered[0]].stamp, scans[covered[-1]].stamp
+        warnings.warn(
+            f"ground truth (TRUEPOS) covers {len(covered)} of {len(scans)} scans, those from "
+            f"{first:.3f} to {last:.3f} s; it needs to cover every scan, so none is used "
+            "(the scans outside the TRUEPOS stamps have no true pose to compare with)",
+            UserWarning,
+            stacklevel=3,
+        )
     return None
 
 
@@ -146,20 +158,36 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
     )
 
 
-def _open_bag(path: Path, name: str, scan_topic: str | None, odom_topic: str | None) -> Source:
+def _open_bag(
+    path: Path,
+    name: str,
+    scan_topic: str | None,
+    odom_topic: str | None,
+    base_frame: str | None = None,
+) -> Source:
     from fusion_slam.io.rosbag import read_bag
 
     try:
-        bag = read_bag(path, scan_topic=scan_topic, odom_topic=odom_topic)
+        bag = read_bag(path, scan_topic=scan_topic, odom_topic=odom_topic, base_frame=base_frame)
     except ImportError as exc:
         raise InputError(str(exc).splitlines()[0]) from None
-    except (OSError, ValueError, KeyError) as exc:
+    except (OSError, ValueError, KeyError) as exc:  # read_bag turns rosbags' errors to these
         raise InputError(f"{name}: cannot read as a ROS bag: {exc}") from None
-    except Exception as exc:  # rosbags raises its own error types for damaged bags
-        if type(exc).__module__.startswith("rosbags"):
-            raise InputError(f"{name}: cannot read as a ROS bag: {exc}") from None
-        raise
     laser = _common_laser(bag.scans, name)
+    if bag.dropped_scans:
+        warnings.warn(
+            f"{name}: {bag.dropped_scans} scan(s) on {bag.scan_topic} lie outside the "
+            "odometry's time span and were dropped",
+            UserWarning,
+            stacklevel=3,
+        )
+    if bag.laser_offset_source.startswith("none"):
+        warnings.warn(
+            f"{name}: no base -> laser transform found on /tf_static or /tf; the laser is taken "
+            "to sit at the robot's origin (zero offset)",
+            UserWarning,
+            stacklevel=3,
+        )
     return Source(
         name=name,
         kind="bag",
@@ -168,7 +196,7 @@ def _open_bag(path: Path, name: str, scan_topic: str | None, odom_topic: str | N
         odometry=_odometry_table(bag.scans),
         description=(
             f"ROS bag: {len(bag.scans)} scans on {bag.scan_topic}, odometry from "
-            f"{bag.odometry_source}"
+            f"{bag.odometry_source}, laser offset from {bag.laser_offset_source}"
         ),
     )
 
@@ -228,6 +256,7 @@ def open_source(
     scan_topic: str | None = None,
     odom_topic: str | None = None,
     carmen_odometry: str = "auto",
+    base_frame: str | None = None,
 ) -> Source:
     """Read or simulate an input (see the module docs).
 
@@ -238,6 +267,8 @@ def open_source(
         route: the simulator's route name; simulator only.
         scan_topic, odom_topic: the LaserScan and Odometry topics of a bag (``None``: the only
             one there is); bags only.
+        base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only child
+            of ``odom``); bags only.
         carmen_odometry: ``auto``, ``interpolate`` or ``as_logged``: the scans' odometry in a
             CARMEN log (see :func:`fusion_slam.io.read_carmen`); CARMEN logs only.
 
@@ -268,5 +299,5 @@ def open_source(
             "CARMEN log, a ROS 1 .bag, a ROS 2 bag directory or sim:WORLD"
         )
     if path.is_dir() or path.suffix.lower() in BAG_SUFFIXES:
-        return _open_bag(path, spec, scan_topic, odom_topic)
+        return _open_bag(path, spec, scan_topic, odom_topic, base_frame)
     return _open_carmen(path, spec, carmen_odometry)
