@@ -219,3 +219,13 @@ def test_a_full_turn_is_allowed_give_or_take_half_a_beam():
     LaserSpec(0.0, inc, 361, 0.1, 5.0)  # both ends at exactly 2π apart
     with pytest.raises(ValueError, match="360 degrees"):
         LaserSpec(0.0, inc, 362, 0.1, 5.0)  # one beam past a full turn
+
+
+def test_trajectory_particle_index_is_checked(slam):
+    with pytest.raises(ValueError, match="non-negative index"):
+        slam.trajectory(-1)
+    with pytest.raises(ValueError, match="out of range"):
+        slam.trajectory(4)
+    with pytest.raises(TypeError, match="int index"):
+        slam.trajectory(1.5)
+    assert slam.trajectory(np.int64(3)).shape == slam.trajectory().shape

@@ -147,6 +147,20 @@ def test_far_relation_moved_by_odometry_increment() -> None:
         evaluate_relations(rel, stamps, estimate)
 
 
+def test_read_relations_compressed(tmp_path: Path) -> None:
+    import bz2
+
+    text = "# t1 t2 x y z roll pitch yaw\n1 2 0.5 0 0 0 0 0.1\n3 4.5 0 -0.2 0 0 0 0\n"
+    plain = tmp_path / "plain.relations"
+    plain.write_text(text)
+    packed = tmp_path / "packed.relations.bz2"
+    packed.write_bytes(bz2.compress(text.encode()))
+    a, b = read_relations(plain), read_relations(packed)
+    assert len(a) == len(b) == 2
+    np.testing.assert_array_equal(a.t1, b.t1)
+    np.testing.assert_array_equal(a.poses, b.poses)
+
+
 def test_read_relations_rejects_bad_lines(tmp_path: Path) -> None:
     bad = tmp_path / "bad.relations"
     bad.write_text("1 2 0 0 0 0 0 0\n1 2 3\n")

@@ -245,6 +245,12 @@ class FusionSlam:
         """
         if between not in TRAJECTORY_MODES:
             raise ValueError(f"between must be one of {TRAJECTORY_MODES}, got {between!r}")
+        if particle is not None:
+            if isinstance(particle, bool) or not isinstance(particle, (int, np.integer)):
+                raise TypeError(f"particle must be an int index, got {particle!r}")
+            if particle < 0:
+                raise ValueError(f"particle must be a non-negative index, got {particle}")
+            particle = int(particle)
         return self._core.trajectory(particle, between)
 
     def particles(self) -> ParticleSet:

@@ -107,8 +107,9 @@ def _planar(translation: Any, rotation: Any) -> tuple[float, float, float]:
 def _pick(kind: str, candidates: list[str], requested: str | None) -> str | None:
     if requested is not None:
         if requested not in candidates:
+            article = "an" if kind[0] in "AEIOU" else "a"
             raise ValueError(
-                f"topic {requested!r} is not a {kind} topic; {kind} topics: {candidates}"
+                f"topic {requested!r} is not {article} {kind} topic; {kind} topics: {candidates}"
             )
         return requested
     if len(candidates) > 1:

@@ -20,6 +20,8 @@ def read_tum_file(
 ) -> tuple[np.ndarray, np.ndarray]:
     """``(stamps s (n,), poses (n, 3))`` of a non-empty TUM file; problems → :class:`InputError`."""
     file = Path(path)
+    if file.is_dir():
+        raise InputError(f"{path}: a directory, not a {what} file")
     if not file.is_file():
         raise InputError(f"{what} file not found: {path}")
     try:
@@ -49,6 +51,8 @@ def read_trajectory_file(
         InputError: missing, unreadable or not a trajectory.
     """
     file = Path(path)
+    if file.is_dir():
+        raise InputError(f"{path}: a directory, not a trajectory file (a TUM file or a CARMEN log)")
     if not file.is_file():
         raise InputError(f"trajectory file not found: {path}")
     try:
