@@ -191,6 +191,10 @@ def test_simulator_options_on_a_log_are_flagged(intel_excerpt):
         open_source(str(log), duration=10.0, route="loop")
     with pytest.warns(UserWarning, match="duration only applies to sim"):
         open_source(str(log), duration=10.0)
+    with pytest.warns(UserWarning, match="scan_topic and base_frame only apply to bag inputs"):
+        open_source(str(log), scan_topic="/scan", base_frame="base_link")
+    with pytest.warns(UserWarning, match="odom_topic only applies to bag inputs"):
+        open_source("sim:turtlebot3_world", odom_topic="/odom", duration=1.0)
 
 
 def test_carmen_source_keeps_recorded_stamps(intel_excerpt):

@@ -275,21 +275,17 @@ def open_source(
     Raises:
         InputError: missing file, unreadable or wrong format, unknown world, no scans.
     """
+    bag_options = {
+        "scan_topic": scan_topic is not None,
+        "odom_topic": odom_topic is not None,
+        "base_frame": base_frame is not None,
+    }
     if spec.startswith(SIM_PREFIX):
+        _warn_ignored(bag_options, "bag", spec)
         return _open_sim(
             spec[len(SIM_PREFIX) :], spec, seed=sim_seed, duration=duration, route=route
         )
-    ignored = [
-        name
-        for name, given in (("duration", duration is not None), ("route", route != "explore"))
-        if given
-    ]
-    if ignored:
-        warnings.warn(
-            f"{' and '.join(ignored)} only appl{'y' if len(ignored) > 1 else 'ies'} to sim: "
-            f"inputs; ignored for {spec}",
-            stacklevel=2,
-        )
+    _warn_ignored({"duration": duration is not None, "route": route != "explore"}, "sim:", spec)
     path = Path(spec)
     if not path.exists():
         raise InputError(f"input not found: {spec}")
@@ -299,5 +295,18 @@ def open_source(
             "CARMEN log, a ROS 1 .bag, a ROS 2 bag directory or sim:WORLD"
         )
     if path.is_dir() or path.suffix.lower() in BAG_SUFFIXES:
+        _warn_ignored({"carmen_odometry": carmen_odometry != "auto"}, "CARMEN", spec)
         return _open_bag(path, spec, scan_topic, odom_topic, base_frame)
+    _warn_ignored(bag_options, "bag", spec)
     return _open_carmen(path, spec, carmen_odometry)
+
+
+def _warn_ignored(given: dict[str, bool], kind: str, spec: str) -> None:
+    """Warns about the options that were given but do not apply to this kind of input."""
+    names = [name for name, was_given in given.items() if was_given]
+    if names:
+        verb = "apply" if len(names) > 1 else "applies"
+        warnings.warn(
+            f"{' and '.join(names)} only {verb} to {kind} inputs; ignored for {spec}",
+            stacklevel=3,
+        )
