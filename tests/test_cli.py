@@ -292,6 +292,18 @@ def test_partial_ground_truth_is_named_not_silently_dropped(capsys, tmp_path):
     assert "covers 8 of 10 scans, those from 100.200 to 100.900 s" in err
 
 
+def test_a_sim_run_without_a_true_grid_still_writes_its_outputs(capsys, tmp_path):
+    # The true grid stops at 1 m cells; a coarser map is still scored for precision.
+    out = tmp_path / "coarse"
+    code, stdout, err = _run(
+        capsys, "run", "sim:turtlebot3_world", "--duration", "2", "--particles", "3",
+        "--set", "resolution=1.5", "--out", str(out),
+    )  # fmt: skip
+    assert code == 0, err
+    assert "map recall not computed: no true grid" in err
+    assert (out / "summary.json").exists() and (out / "map.pgm").exists()
+
+
 # -- user mistakes ---------------------------------------------------------------------------
 
 

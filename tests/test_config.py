@@ -123,6 +123,8 @@ def test_from_gmapping_rejects_unknown_and_warns_on_ros_only():
         SlamConfig.from_gmapping({"delta": "fine"})
     with pytest.raises(ValueError, match="particles"):
         SlamConfig.from_gmapping({"particles": 0})
+    with pytest.raises(ValueError, match="srr is a standard deviation and must be >= 0"):
+        SlamConfig.from_gmapping({"srr": -0.1})
     assert "xmin" in GMAPPING_NO_EQUIVALENT
     with pytest.warns(UserWarning, match="xmin"):
         c = SlamConfig.from_gmapping({"xmin": -100.0, "particles": 5})

@@ -85,3 +85,12 @@ def test_empty_map_before_first_scan():
     s = FusionSlam(SlamConfig(particles=2), LASER)
     g = s.map()
     assert g.data.shape == (0, 0)
+    with pytest.raises(ValueError, match="the map is empty"):
+        g.save("unused")
+
+
+def test_numpy_number_types_are_accepted():
+    g = OccupancyGrid(np.zeros((2, 2), np.int8), np.float32(0.05), (np.float64(1.0), 0, 0))
+    assert g.resolution == pytest.approx(0.05) and isinstance(g.resolution, float)
+    with pytest.raises(ValueError, match="resolution"):
+        OccupancyGrid(np.zeros((2, 2), np.int8), True)

@@ -263,6 +263,31 @@ def test_world_from_a_json_file(tmp_path):
         list(sim.run())
 
 
+def test_world_file_with_a_byte_order_mark(tmp_path):
+    # Windows editors save UTF-8 with a BOM; it is not part of the JSON.
+    text = json.dumps(
+        {
+            "name": "bom_box",
+            "spawn": [0.0, 0.0, 0.0],
+            "shapes": [
+                {"kind": "segment", "points": [[-2, -2], [2, -2], [2, 2], [-2, 2], [-2, -2]]}
+            ],
+        }
+    )
+    path = tmp_path / "bom.json"
+    path.write_bytes(b"\xef\xbb\xbf" + text.encode())
+    assert Simulator(path).world == "bom_box"
+
+
+def test_duration_is_never_exceeded():
+    # Frames come every 0.2 s (LDS-01 at 5 Hz): 0.1 s gives the frame at 0 only, 0.3 s the
+    # frames at 0 and 0.2 s, and a frame exactly at the duration is included.
+    sim = Simulator("turtlebot3_world")
+    assert [f.stamp for f in sim.run(duration=0.1)] == [0.0]
+    assert [round(f.stamp, 9) for f in sim.run(duration=0.3)] == [0.0, 0.2]
+    assert [round(f.stamp, 9) for f in sim.run(duration=0.4)] == [0.0, 0.2, 0.4]
+
+
 def test_bad_input_raises_clear_errors(tmp_path):
     with pytest.raises(ValueError, match="unknown world"):
         Simulator("atlantis")
@@ -282,6 +307,8 @@ def test_bad_input_raises_clear_errors(tmp_path):
         Simulator(odom_noise={"wobble": 1.0})
     with pytest.raises(ValueError, match="seed"):
         Simulator(seed=-1)
+    with pytest.raises(ValueError, match=r"seed must be in \[0, 2\*\*64\)"):
+        Simulator(seed=2**64)
     with pytest.raises(TypeError):
         Simulator(seed=1.5)
     with pytest.raises(ValueError, match="controller"):
@@ -297,5 +324,13 @@ def test_bad_input_raises_clear_errors(tmp_path):
         sim.distance_to_surface(np.zeros((3, 3)))
     with pytest.raises(ValueError, match="resolution"):
         sim.true_grid(resolution=0.0)
+    with pytest.raises(ValueError, match="too large"):  # the cell count would overflow
+        sim.true_grid(resolution=1e-300)
+    with pytest.raises(ValueError, match="too large"):
+        sim.true_grid(margin=1e20)
+    with pytest.raises(ValueError, match="frame number >= 0"):
+        sim.scan_at((0.0, 0.0, 0.0), index=-1)
+    with pytest.raises(TypeError, match="int frame number"):
+        sim.scan_at((0.0, 0.0, 0.0), index=1.7)
     with pytest.raises(ValueError, match="laser_message"):
         sim.write_carmen(tmp_path / "x.clf", [], laser_message="json")

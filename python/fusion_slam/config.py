@@ -275,6 +275,11 @@ class SlamConfig:
                         f"slam_gmapping parameter {name} must be an integer, got {value}"
                     )
                 value = int(value)
+            if squared and not value >= 0:  # squaring would hide the sign
+                raise ValueError(
+                    f"slam_gmapping parameter {name} is a standard deviation and must be >= 0, "
+                    f"got {value}"
+                )
             values[target] = (0.5 * float(value)) ** 2 if squared else value
         if ignored:
             warnings.warn(

@@ -43,7 +43,10 @@ class OccupancyGrid:
         if arr.size and (arr.min() < -1 or arr.max() > 100):
             raise ValueError("OccupancyGrid data must hold -1 (unknown) or 0..100")
         if not (
-            isinstance(resolution, (int, float)) and math.isfinite(resolution) and resolution > 0
+            isinstance(resolution, (int, float, np.integer, np.floating))
+            and not isinstance(resolution, bool)
+            and math.isfinite(resolution)
+            and resolution > 0
         ):
             raise ValueError(f"OccupancyGrid resolution must be > 0 metres, got {resolution!r}")
         if len(origin) != 3 or not all(math.isfinite(float(v)) for v in origin):

@@ -108,7 +108,7 @@ class Simulator:
                     f"({', '.join(self.worlds())}) nor a JSON file"
                 )
             try:
-                world_arg = path.read_text(encoding="utf-8")
+                world_arg = path.read_text(encoding="utf-8-sig")  # a BOM is not JSON
             except (OSError, UnicodeDecodeError) as exc:
                 raise ValueError(f"cannot read world file {path}: {exc}") from None
             if not world_arg.lstrip().startswith("{"):
@@ -120,8 +120,8 @@ class Simulator:
                 raise TypeError(f"{name} must be a preset name, got {type(value).__name__}")
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
             raise TypeError(f"seed must be an int, got {type(seed).__name__}")
-        if seed < 0:
-            raise ValueError(f"seed must be >= 0, got {seed}")
+        if not 0 <= seed < 2**64:
+            raise ValueError(f"seed must be in [0, 2**64), got {seed}")
         if range_noise is not None:
             range_noise = _number("range_noise", range_noise)
         if odom_noise is not None and not isinstance(odom_noise, Mapping):
@@ -255,6 +255,10 @@ class Simulator:
         """One scan (float32 ranges, metres) with the robot at ``pose`` (x m, y m, theta rad),
         with the range noise of frame ``index``."""
         x, y, theta = (_number("pose", v) for v in pose)
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)):
+            raise TypeError(f"index must be an int frame number, got {index!r}")
+        if not 0 <= index < 2**63:
+            raise ValueError(f"index must be a frame number >= 0, got {index}")
         return self._core.scan_at((x, y, theta), int(index))
 
     def true_grid(self, resolution: float = 0.05, margin: float = 0.5) -> OccupancyGrid:

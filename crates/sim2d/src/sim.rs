@@ -283,7 +283,8 @@ impl Simulator {
     /// Advances frame by frame under `control` — called every physics step with the true pose
     /// and the step length, returning a command or `None` to stop — capturing up to
     /// `max_frames` frame states. Returns the states and whether the run ended (control said
-    /// `None`, or `end_time` seconds were reached; the frame at the end is included). Once
+    /// `None`, or the next frame would come after `end_time`; a frame at `end_time` is
+    /// included). Once
     /// control has said `None`, later calls only capture that final frame (if not yet) until
     /// [`Simulator::reset`] or [`Simulator::start_route`].
     pub fn advance<C>(
@@ -297,9 +298,11 @@ impl Simulator {
     {
         let mut states = Vec::with_capacity(max_frames.min(4096));
         let dt = self.physics_dt();
+        let frame_period = dt * self.steps_per_frame as f64;
         while states.len() < max_frames {
             states.push(self.capture_state());
-            if self.halted || self.time() >= end_time - 1e-9 {
+            // Stop when the next frame would come after `end_time` (no overshoot).
+            if self.halted || self.time() + frame_period > end_time + 1e-9 {
                 return (states, true);
             }
             for _ in 0..self.steps_per_frame {

@@ -52,13 +52,25 @@ impl TrueGrid {
         }
         let (lo, hi) = world.bounds();
         let origin = [lo[0] - margin, lo[1] - margin];
-        let width = (((hi[0] + margin) - origin[0]) / resolution).ceil() as usize + 1;
-        let height = (((hi[1] + margin) - origin[1]) / resolution).ceil() as usize + 1;
-        if width.saturating_mul(height) > 400_000_000 {
+        // In f64 first: a huge count must not wrap when cast to usize.
+        let w = (((hi[0] + margin) - origin[0]) / resolution).ceil() + 1.0;
+        let h = (((hi[1] + margin) - origin[1]) / resolution).ceil() + 1.0;
+        let cells = w * h;
+        if cells.is_nan() || cells > 4e8 {
+            let count = |v: f64| {
+                if v < 1e9 {
+                    format!("{v:.0}")
+                } else {
+                    format!("{v:.2e}")
+                }
+            };
             return Err(SimError::InvalidParameter(format!(
-                "a {width} x {height} grid is too large; use a coarser resolution"
+                "a {} x {} grid is too large; use a coarser resolution or a smaller margin",
+                count(w),
+                count(h)
             )));
         }
+        let (width, height) = (w as usize, h as usize);
         let mut grid = Self {
             width,
             height,

@@ -76,6 +76,11 @@ pub struct WorldFile {
     pub route: Option<Vec<[f64; 2]>>,
 }
 
+/// How far from the origin a world's coordinates may reach, metres. The ray casts and
+/// collisions run in 32-bit floats: at 10 km their resolution is about a millimetre.
+pub const MAX_COORDINATE_M: f64 = 1e4;
+const OUT_OF_RANGE: &str = "not finite or beyond ±10000 m (the simulator's 32-bit geometry)";
+
 impl WorldFile {
     /// Parses a world from JSON text and validates its numbers (finite coordinates, enough
     /// points per shape, positive radii).
@@ -93,9 +98,14 @@ impl WorldFile {
                 self.name
             )))
         };
-        let finite2 = |p: &[f64; 2]| p[0].is_finite() && p[1].is_finite();
-        if !self.spawn.iter().all(|v| v.is_finite()) {
-            return bad(format!("spawn must be finite, got {:?}", self.spawn));
+        // Within ±MAX_COORDINATE_M, which also rules out NaN and infinities.
+        let finite2 =
+            |p: &[f64; 2]| p[0].abs() <= MAX_COORDINATE_M && p[1].abs() <= MAX_COORDINATE_M;
+        if !self.spawn.iter().all(|v| v.is_finite()) || !finite2(&[self.spawn[0], self.spawn[1]]) {
+            return bad(format!(
+                "spawn must be finite and within ±{MAX_COORDINATE_M} m, got {:?}",
+                self.spawn
+            ));
         }
         if self.shapes.is_empty() {
             return bad("has no shapes".into());
@@ -107,7 +117,7 @@ impl WorldFile {
                         return bad(format!("shape {i}: a polygon needs >= 3 points"));
                     }
                     if !points.iter().all(finite2) {
-                        return bad(format!("shape {i}: non-finite polygon point"));
+                        return bad(format!("shape {i}: a polygon point is {OUT_OF_RANGE}"));
                     }
                 }
                 ShapeSpec::Segment { points, .. } => {
@@ -115,21 +125,27 @@ impl WorldFile {
                         return bad(format!("shape {i}: a segment needs >= 2 points"));
                     }
                     if !points.iter().all(finite2) {
-                        return bad(format!("shape {i}: non-finite segment point"));
+                        return bad(format!("shape {i}: a segment point is {OUT_OF_RANGE}"));
                     }
                 }
                 ShapeSpec::Circle { center, radius, .. } => {
-                    if !finite2(center) || !radius.is_finite() || *radius <= 0.0 {
+                    if !(finite2(center) && *radius > 0.0 && *radius <= MAX_COORDINATE_M) {
                         return bad(format!(
-                            "shape {i}: a circle needs a finite centre and a radius > 0 m"
+                            "shape {i}: a circle needs a centre within ±{MAX_COORDINATE_M} m and \
+                             a radius > 0 m and at most {MAX_COORDINATE_M} m"
                         ));
                     }
                 }
             }
         }
         if let Some(route) = &self.route {
+            if route.is_empty() {
+                return bad(
+                    "its 'route' is empty: give at least one waypoint, or no 'route'".into(),
+                );
+            }
             if !route.iter().all(finite2) {
-                return bad("non-finite route waypoint".into());
+                return bad(format!("a route waypoint is {OUT_OF_RANGE}"));
             }
         }
         Ok(())

@@ -62,4 +62,33 @@ fn wall_interiors_are_unknown_and_bad_resolutions_rejected() {
     assert_eq!(grid.get(c, r), UNKNOWN);
     assert!(TrueGrid::rasterize(&world, 0.0, 0.5).is_err());
     assert!(TrueGrid::rasterize(&world, f64::NAN, 0.5).is_err());
+    // Cell counts too large for usize must be refused, not wrap to an empty grid.
+    assert!(TrueGrid::rasterize(&world, 1e-300, 0.5).is_err());
+    assert!(TrueGrid::rasterize(&world, 0.05, 1e20).is_err());
+}
+
+#[test]
+fn world_coordinates_beyond_the_geometry_precision_are_refused() {
+    let room = |extra: &str| {
+        format!(
+            r#"{{"name": "far", "spawn": [0, 0, 0], "shapes": [
+            {{"kind": "segment", "points": [[-2, -2], [2, -2], [2, 2], [-2, 2], [-2, -2]]}}{extra}]}}"#
+        )
+    };
+    assert!(World::from_json(&room("")).is_ok());
+    let far_segment = r#", {"kind": "segment", "points": [[1e30, 0], [1e30, 1]]}"#;
+    let err = World::from_json(&room(far_segment))
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("beyond ±10000 m"), "{err}");
+    let far_circle = r#", {"kind": "circle", "center": [20000, 20000], "radius": 1}"#;
+    assert!(World::from_json(&room(far_circle)).is_err());
+    let huge_circle = r#", {"kind": "circle", "center": [0, 0], "radius": 1e9}"#;
+    assert!(World::from_json(&room(huge_circle)).is_err());
+    let near = r#", {"kind": "circle", "center": [9000, -9000], "radius": 1}"#;
+    assert!(World::from_json(&room(near)).is_ok());
+    // An empty route is a mistake, not a run that goes nowhere.
+    let no_waypoints = room("").replacen("\"shapes\"", "\"route\": [], \"shapes\"", 1);
+    let err = World::from_json(&no_waypoints).unwrap_err().to_string();
+    assert!(err.contains("'route' is empty"), "{err}");
 }

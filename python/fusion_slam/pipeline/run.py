@@ -308,7 +308,12 @@ def run_pipeline(
         for trajectory in (poses, odometry)
     )
     grid = slam.map()
-    true_grid = source.true_grid_at(config.resolution) if source.true_grid_at else None
+    true_grid = None
+    if source.true_grid_at is not None:
+        try:
+            true_grid = source.true_grid_at(config.resolution)
+        except ValueError as exc:  # e.g. a resolution over 1 m, or a world too large
+            warnings.warn(f"map recall not computed: no true grid ({exc})", stacklevel=2)
     accuracy = evaluate_map(
         grid,
         true_grid=true_grid,
