@@ -338,7 +338,8 @@ impl SlamFilter {
             .filter(|r| r.is_finite() && *r > laser.range_min && *r < laser.range_max)
             .fold(0.0, f64::max);
         let jump = self.steps.last().map_or(0.0, |prev| {
-            prev.odom.relative(odom).x.hypot(prev.odom.relative(odom).y)
+            let d = prev.odom.relative(odom);
+            d.x.hypot(d.y)
         });
         let mut worst: Option<(u64, f64)> = None;
         let mut check = |pose: Pose2, grid: &OccupancyGrid, margin: f64| -> Result<(), SlamError> {
