@@ -304,6 +304,33 @@ def test_a_sim_run_without_a_true_grid_still_writes_its_outputs(capsys, tmp_path
     assert (out / "summary.json").exists() and (out / "map.pgm").exists()
 
 
+def test_route_waypoints_for_a_world_without_a_route(capsys, tmp_path):
+    import json
+
+    world = tmp_path / "box.json"
+    world.write_text(
+        json.dumps(
+            {
+                "name": "box",
+                "spawn": [0.0, 0.0, 0.0],
+                "shapes": [
+                    {"kind": "segment", "points": [[-3, -2], [3, -2], [3, 2], [-3, 2], [-3, -2]]},
+                    {"kind": "circle", "center": [1.5, 1.0], "radius": 0.3},
+                ],
+            }
+        )
+    )
+    args = ["run", f"sim:{world}", "--particles", "3", "--duration", "6"]
+    code, _, err = _run(capsys, *args, "--out", str(tmp_path / "a"))
+    _assert_one_line_error(code, err)
+    assert "--route 'x,y;x,y'" in err
+    code, out, err = _run(capsys, *args, "--route", "1,0;1.5,-0.5", "--out", str(tmp_path / "b"))
+    assert code == 0, err
+    assert "ATE RMSE" in out
+    code, _, err = _run(capsys, *args, "--route", "1,0;north", "--out", str(tmp_path / "c"))
+    assert code == 2 and "waypoints 'x,y;x,y;...'" in err
+
+
 # -- user mistakes ---------------------------------------------------------------------------
 
 

@@ -113,6 +113,25 @@ def _method_list(text: str) -> list[str]:
     return methods
 
 
+def _route(text: str) -> str | list[tuple[float, float]]:
+    """``explore`` or waypoints ``x,y;x,y;...`` (metres)."""
+    if text.strip() == "explore":
+        return "explore"
+    points = []
+    for part in text.split(";"):
+        xy = part.split(",")
+        try:
+            x, y = (float(v) for v in xy)
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"expected 'explore' or waypoints 'x,y;x,y;...' in metres, got {text!r}"
+            ) from None
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise argparse.ArgumentTypeError(f"waypoints must be finite, got {part!r}")
+        points.append((x, y))
+    return points
+
+
 def _assignment(text: str) -> tuple[str, Any]:
     import yaml
 
@@ -216,9 +235,10 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
     g.add_argument(
         "--route",
         default="explore",
-        choices=["explore"],
-        help="simulator route (sim: inputs): 'explore', the world's built-in route, is the "
-        "one the command line offers; Python's Simulator also takes (x, y) waypoints",
+        type=_route,
+        metavar="ROUTE",
+        help="simulator route (sim: inputs): 'explore', the world's built-in route (default), "
+        "or waypoints in metres as 'x,y;x,y;...' (a world JSON without a 'route' needs them)",
     )
     g.add_argument(
         "--sim-seed",

@@ -19,7 +19,8 @@ impl Route {
         match self {
             Route::Explore => world.route().map(<[_]>::to_vec).ok_or_else(|| {
                 SimError::InvalidParameter(format!(
-                    "world '{}' has no exploration route ('route' key); pass waypoints",
+                    "world '{}' has no exploration route ('route' key); pass waypoints: \
+                     Simulator.run(route=[(x, y), ...]), or --route 'x,y;x,y' on the command line",
                     world.name()
                 ))
             }),

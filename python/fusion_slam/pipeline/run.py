@@ -7,6 +7,7 @@ import resource
 import sys
 import time
 import warnings
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -219,7 +220,7 @@ def run_pipeline(
     relations: str | os.PathLike[str] | Relations | None = None,
     align: bool = False,
     duration: float | None = None,
-    route: str = "explore",
+    route: str | Sequence[tuple[float, float]] = "explore",
     sim_seed: int | None = None,
     scan_topic: str | None = None,
     odom_topic: str | None = None,
@@ -244,7 +245,7 @@ def run_pipeline(
         relations: a relations file or :class:`~fusion_slam.eval.Relations` to score with.
         align: SE(2)-align the estimate to the truth before the ATE.
         duration: simulated seconds (``sim:`` only; ``None`` = the whole route).
-        route: simulator route name (``sim:`` only).
+        route: simulator route, ``explore`` or (x, y) waypoints (``sim:`` only).
         sim_seed: the simulator's seed (``None`` = ``seed``).
         scan_topic, odom_topic: a bag's LaserScan and Odometry topics (``None``: the only one).
         base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only one).

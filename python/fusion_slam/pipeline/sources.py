@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -201,7 +201,14 @@ def _open_bag(
     )
 
 
-def _open_sim(world: str, name: str, *, seed: int, duration: float | None, route: str) -> Source:
+def _open_sim(
+    world: str,
+    name: str,
+    *,
+    seed: int,
+    duration: float | None,
+    route: str | Sequence[tuple[float, float]],
+) -> Source:
     try:
         from fusion_slam.sim import Simulator
     except ImportError as exc:
@@ -252,7 +259,7 @@ def open_source(
     *,
     sim_seed: int = 0,
     duration: float | None = None,
-    route: str = "explore",
+    route: str | Sequence[tuple[float, float]] = "explore",
     scan_topic: str | None = None,
     odom_topic: str | None = None,
     carmen_odometry: str = "auto",
@@ -264,7 +271,8 @@ def open_source(
         spec: a CARMEN log path, a bag path, or ``sim:WORLD``.
         sim_seed: the simulator's seed (noise of ranges and odometry).
         duration: simulated seconds (``None``: until the route is done); simulator only.
-        route: the simulator's route name; simulator only.
+        route: the simulator's route: ``explore`` or (x, y) waypoints in metres; simulator
+            only.
         scan_topic, odom_topic: the LaserScan and Odometry topics of a bag (``None``: the only
             one there is); bags only.
         base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only child
