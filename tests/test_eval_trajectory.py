@@ -100,3 +100,17 @@ def test_rpe_heading_drift_and_metres() -> None:
         relative_pose_error(est, ref, delta=50.0, unit="metres")
     with pytest.raises(ValueError, match="whole number"):
         relative_pose_error(est, ref, delta=1.5)
+
+
+def test_rpe_segments_do_not_move_with_file_rounding() -> None:
+    # A steady 0.04 m per pose, so many segment ends lie at exactly 1 m. Rounding the poses
+    # at 1e-9 m (a TUM file's 9 decimals) must pick the same ends, hence the same error.
+    n = 400
+    ref = np.column_stack([0.04 * np.arange(n), np.zeros(n), np.zeros(n)])
+    rng = np.random.default_rng(0)
+    est = ref + rng.normal(0.0, 0.01, ref.shape)
+    exact = relative_pose_error(est, ref, delta=1.0, unit="metres")
+    rounded = ref + rng.uniform(-5e-10, 5e-10, ref.shape)
+    again = relative_pose_error(est, rounded, delta=1.0, unit="metres")
+    assert again.translational.count == exact.translational.count == n - 25
+    assert again.translational.mean == pytest.approx(exact.translational.mean, rel=1e-6)

@@ -33,6 +33,9 @@ __all__ = [
     "relative_pose_error",
 ]
 
+_PATH_TOLERANCE_M = 1e-6
+"""How much shorter than ``delta`` (metres) an RPE segment may be: rounding, not motion."""
+
 
 @dataclass(frozen=True)
 class TrajectoryError:
@@ -236,7 +239,10 @@ def relative_pose_error(
         if not (math.isfinite(delta) and delta > 0):
             raise ValueError(f"delta in metres must be positive, got {delta}")
         path = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ref[:, :2], axis=0).T))])
-        end = np.searchsorted(path, path + delta - 1e-12, side="left")
+        # A segment ends at the first pose at least `delta` along, to a micrometre: at a
+        # steady speed an end often lies at exactly `delta`, and a tighter tolerance let the
+        # 1e-9 m rounding of a TUM file move it by one pose (1 % of the RPE, measured).
+        end = np.searchsorted(path, path + delta - _PATH_TOLERANCE_M, side="left")
         start = np.flatnonzero(end < n)
         end = end[start]
     else:
