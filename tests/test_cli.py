@@ -385,6 +385,7 @@ MISTAKES = [
     ["eval", "{root}/notes.txt", "--relations", "{root}/other.relations"],
     ["eval", "{root}/readme.tum", "--relations", "{root}/other.relations"],
     ["eval", "{log}"],
+    ["eval", "{root}", "--relations", "{root}/other.relations"],
     ["eval", "{log}", "--truth", "{root}/missing.tum"],
     ["demo", "--particles", "-2"],
     ["demo", "--duration", "soon"],
@@ -421,6 +422,12 @@ def test_set_reads_exponent_floats(capsys):
     assert _assignment("linear_update=1e-1") == ("linear_update", 0.1)
     assert _assignment("scan_latency=2E-3") == ("scan_latency", 0.002)
     assert _assignment("method=rbpf") == ("method", "rbpf")
+
+
+def test_eval_on_a_directory_says_so(capsys, tmp_path):
+    code, _, err = _run(capsys, "eval", str(tmp_path), "--truth", str(tmp_path / "t.tum"))
+    _assert_one_line_error(code, err)
+    assert "a directory, not a trajectory file" in err
 
 
 def test_method_in_set_points_to_the_option(capsys):

@@ -191,6 +191,8 @@ def test_topic_selection(tmp_path: Path) -> None:
     assert log.scan_topic == "/scan2" and log.scans[0].laser.offset == (0.1, 0.0, 0.0)
     with pytest.raises(ValueError, match="not a LaserScan topic"):
         read_bag(path, scan_topic="/odom")
+    with pytest.raises(ValueError, match="not an Odometry topic"):
+        read_bag(path, scan_topic="/scan", odom_topic="/scan2")
     with pytest.raises(ValueError, match="no odometry"):
         read_bag(path, scan_topic="/scan", odometry="tf")
 
@@ -211,6 +213,18 @@ def test_cli_base_frame_picks_the_robot_among_two_children_of_odom(
     assert "/tf odom -> base_link" in captured.out
     # The bag's last scan lies beyond the odometry: the run says it was dropped.
     assert "1 scan(s) on /scan lie outside the odometry's time span" in captured.err
+
+
+def test_cli_says_when_the_laser_offset_is_assumed_zero(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fusion_slam.cli import main
+
+    path = tmp_path / "no_mount"
+    write_bag(path, ros1=False, use_tf=False)  # /odom only: no base -> laser transform
+    args = ["run", str(path), "--scan-latency", "0", "--particles", "2", "--out", str(tmp_path)]
+    assert main(args) == 0
+    assert "the laser is taken to sit at the robot's origin" in capsys.readouterr().err
 
 
 def test_damaged_bag_is_a_value_error(tmp_path: Path) -> None:
