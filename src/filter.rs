@@ -341,8 +341,8 @@ impl SlamFilter {
             let d = prev.odom.relative(odom);
             d.x.hypot(d.y)
         });
-        let mut worst: Option<(u64, f64)> = None;
-        let mut check = |pose: Pose2, grid: &OccupancyGrid, margin: f64| -> Result<(), SlamError> {
+        // Tiles the grid would hold after this step with the robot at `pose`.
+        let tiles_after = |pose: Pose2, grid: &OccupancyGrid, margin: f64| {
             let reach = longest + laser.offset.x.hypot(laser.offset.y) + margin;
             let res = grid.resolution();
             let corners = [
@@ -362,36 +362,34 @@ impl SlamFilter {
                     metres(jump),
                 )));
             }
-            let rect = CellRect {
+            Ok(grid.tiles_after_covering(CellRect {
                 min_x: corners[0].floor() as i32,
                 min_y: corners[1].floor() as i32,
                 max_x: corners[2].floor() as i32,
                 max_y: corners[3].floor() as i32,
-            };
-            let tiles = grid.tiles_after_covering(rect);
-            if tiles > MAX_TILES && worst.is_none_or(|w| tiles > w.0) {
-                worst = Some((tiles, res));
-            }
-            Ok(())
+            }))
         };
-        match self.last_processed {
+        let most = match self.last_processed {
             Some((odom_then, _)) => {
                 let u = odom_then.relative(odom);
                 // The motion model's noise stays well within the motion itself.
                 let margin = 1.0 + u.x.hypot(u.y);
+                let mut most = 0;
                 for p in &self.particles {
-                    check(p.pose.compose(&u), &p.grid, margin)?;
+                    most = most.max(tiles_after(p.pose.compose(&u), &p.grid, margin)?);
                 }
+                most
             }
-            None => check(
+            None => tiles_after(
                 self.initial_pose.unwrap_or(*odom),
                 &self.particles[0].grid,
                 1.0,
             )?,
-        }
-        if let Some((tiles, res)) = worst {
+        };
+        if most > MAX_TILES {
+            let res = self.config.resolution;
             return Err(SlamError::input(format!(
-                "this step would grow the map to {tiles} tiles of {side} m, above the limit of \
+                "this step would grow the map to {most} tiles of {side} m, above the limit of \
                  {MAX_TILES} (about {km:.1} km × {km:.1} km); the odometry moved {} m since \
                  the last step and the longest range reading is {} m: check the odometry for a \
                  jump and the ranges for bad values",
