@@ -159,6 +159,12 @@ def test_read_relations_compressed(tmp_path: Path) -> None:
     assert len(a) == len(b) == 2
     np.testing.assert_array_equal(a.t1, b.t1)
     np.testing.assert_array_equal(a.poses, b.poses)
+    cut = tmp_path / "cut.relations.bz2"
+    many = "".join(f"{i} {i + 1} 0.5 0 0 0 0 0.1\n" for i in range(100000))
+    data = bz2.compress(many.encode())
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(ValueError, match="damaged or cut short after line"):
+        read_relations(cut)
 
 
 def test_read_relations_rejects_bad_lines(tmp_path: Path) -> None:

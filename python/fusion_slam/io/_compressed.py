@@ -6,12 +6,32 @@ import bz2
 import gzip
 import io
 import os
+from collections.abc import Iterable, Iterator
 from typing import IO, TextIO, cast
 
-__all__ = ["compression_of", "open_text"]
+__all__ = ["DamagedFileError", "compression_of", "numbered_lines", "open_text"]
 
 _GZIP_MAGIC = b"\x1f\x8b"
 _BZIP2_MAGIC = b"BZh"
+
+
+class DamagedFileError(ValueError):
+    """A compressed file is damaged or cut short; the message names the last good line."""
+
+
+def numbered_lines(
+    stream: Iterable[str], path: str | os.PathLike[str]
+) -> Iterator[tuple[int, str]]:
+    """``(line number, line)`` from 1; a damaged or truncated compressed stream ends them with
+    :class:`DamagedFileError` instead of ``EOFError``/``OSError``."""
+    lineno = 0
+    try:
+        for lineno, line in enumerate(stream, start=1):
+            yield lineno, line
+    except (EOFError, OSError) as exc:
+        raise DamagedFileError(
+            f"{path}: the file is damaged or cut short after line {lineno}: {exc}"
+        ) from None
 
 
 def compression_of(path: str | os.PathLike[str]) -> str | None:

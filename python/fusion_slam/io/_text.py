@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 
-from fusion_slam.io._compressed import open_text
+from fusion_slam.io._compressed import numbered_lines, open_text
 
 __all__ = ["numeric_rows"]
 
@@ -23,25 +23,18 @@ def numeric_rows(
     (:func:`fusion_slam.io._compressed.open_text`); a damaged one is a ``ValueError`` too.
     """
     with open_text(path) as stream:
-        try:
-            yield from _rows(path, stream, width, what)
-        except (EOFError, OSError) as exc:
-            raise ValueError(f"{path}: the file is damaged or cut short: {exc}") from None
-
-
-def _rows(
-    path: str | os.PathLike[str], stream: Iterable[str], width: int, what: str
-) -> Iterator[tuple[int, list[float]]]:
-    for lineno, line in enumerate(stream, start=1):
-        fields = line.split("#", 1)[0].replace(",", " ").split()
-        if not fields:
-            continue
-        if len(fields) != width:
-            raise ValueError(f"{path}:{lineno}: {what} needs {width} numbers, got {len(fields)}")
-        try:
-            values = [float(f) for f in fields]
-        except ValueError:
-            raise ValueError(f"{path}:{lineno}: {what} contains a non-number") from None
-        if not all(math.isfinite(v) for v in values):
-            raise ValueError(f"{path}:{lineno}: {what} contains a non-finite number")
-        yield lineno, values
+        for lineno, line in numbered_lines(stream, path):
+            fields = line.split("#", 1)[0].replace(",", " ").split()
+            if not fields:
+                continue
+            if len(fields) != width:
+                raise ValueError(
+                    f"{path}:{lineno}: {what} needs {width} numbers, got {len(fields)}"
+                )
+            try:
+                values = [float(f) for f in fields]
+            except ValueError:
+                raise ValueError(f"{path}:{lineno}: {what} contains a non-number") from None
+            if not all(math.isfinite(v) for v in values):
+                raise ValueError(f"{path}:{lineno}: {what} contains a non-finite number")
+            yield lineno, values

@@ -80,7 +80,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fusion_slam.eval._geometry import interpolate_poses, relative, wrap_angle
-from fusion_slam.io._compressed import open_text
+from fusion_slam.io._compressed import DamagedFileError, numbered_lines, open_text
 from fusion_slam.io.records import LaserScanRecord
 from fusion_slam.laser import LaserSpec
 
@@ -242,15 +242,12 @@ class _Parser:
         """Numbered lines; a damaged or truncated compressed stream ends them with a
         ``ValueError`` naming the last good line, or, with ``on_error="skip"``, with a
         warning (the messages read before it are kept)."""
-        lineno = 0
         try:
-            for lineno, line in enumerate(stream, start=1):
-                yield lineno, line
-        except (EOFError, OSError) as exc:
-            message = f"{self.path}: the file is damaged or cut short after line {lineno}: {exc}"
+            yield from numbered_lines(stream, self.path)
+        except DamagedFileError as exc:
             if self.on_error == "raise":
-                raise ValueError(message) from None
-            warnings.warn(f"{message}; the lines before it were read", UserWarning, stacklevel=4)
+                raise
+            warnings.warn(f"{exc}; the lines before it were read", UserWarning, stacklevel=4)
 
     def _count(self, name: str) -> None:
         self.skipped[name] = self.skipped.get(name, 0) + 1
