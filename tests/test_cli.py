@@ -349,6 +349,7 @@ def mistakes(tmp_path_factory):
     (root / "image.png").write_bytes(b"\x89PNG\r\n\x1a\n" + bytes(range(256)) * 4)
     (root / "bad.yaml").write_text("particles: [1\n")
     (root / "unknown.yaml").write_text("warp_drive: 9\n")
+    (root / "twice.yaml").write_text("particles: 20\nparticles: 40\n")
     (root / "notes.txt").write_text("hello world\n")
     other = root / "other.relations"
     other.write_text("1.0 2.0 0.1 0 0 0 0 0.01\n")
@@ -364,6 +365,7 @@ MISTAKES = [
     ["run", "{log}", "--method", "kalman"],
     ["run", "{log}", "--config", "{root}/bad.yaml"],
     ["run", "{log}", "--config", "{root}/unknown.yaml"],
+    ["run", "{log}", "--config", "{root}/twice.yaml"],
     ["run", "{log}", "--config", "{root}/missing.yaml"],
     ["run", "{log}", "--set", "resolution=-1"],
     ["run", "{log}", "--set", "warp=1"],

@@ -69,6 +69,21 @@ def test_load_round_trip(slam, tmp_path):
     assert back.origin == pytest.approx(grid.origin)
 
 
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("image: m.pgm\nresolution: 0.05\nresolution: 0.1\norigin: [0, 0, 0]\n", "duplicate key"),
+        ("image: [m.pgm\n", "not valid YAML"),
+        ("- image\n- resolution\n", "must be a mapping"),
+    ],
+)
+def test_load_refuses_a_bad_map_yaml(slam, tmp_path, text, message):
+    slam.map().save(tmp_path / "m.pgm")
+    (tmp_path / "m.yaml").write_text(text)
+    with pytest.raises(ValueError, match=message):
+        OccupancyGrid.load(tmp_path / "m.yaml")
+
+
 def test_map_geometry_matches_the_room(slam):
     grid = slam.map()
     # The wall at y = 0.02 lies in the row whose centre is nearest; cells below it unknown.

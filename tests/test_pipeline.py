@@ -115,6 +115,25 @@ def test_config_file_reads_exponent_floats_without_a_dot(tmp_path):
     assert build_config(config_file=f).linear_update == 0.1
 
 
+def test_config_file_refuses_a_key_given_twice(tmp_path):
+    # PyYAML would keep the last value silently; a config file's second `particles:` is more
+    # likely a mistake than an override.
+    f = tmp_path / "twice.yaml"
+    f.write_text("particles: 20\nlinear_update: 0.4\nparticles: 40\n")
+    with pytest.raises(
+        InputError, match=r"duplicate key 'particles' \(line 3; first given on line 1\)"
+    ):
+        load_config_file(f)
+    nested = tmp_path / "nested.yaml"
+    nested.write_text("slam_gmapping:\n  ros__parameters:\n    delta: 0.1\n    delta: 0.2\n")
+    with pytest.raises(InputError, match="duplicate key 'delta'"):
+        load_config_file(nested)
+    # YAML merge keys may still be overridden by the mapping's own keys.
+    merged = tmp_path / "merged.yaml"
+    merged.write_text("fusion_slam:\n  <<: {particles: 8, seed: 3}\n  particles: 12\n")
+    assert load_config_file(merged) == ("slam", {"particles": 12, "seed": 3})
+
+
 def test_build_config_precedence(tmp_path):
     gm = tmp_path / "gm.yaml"
     gm.write_text("particles: 12\nlinearUpdate: 0.4\nsrr: 0.2\n")

@@ -139,10 +139,18 @@ class OccupancyGrid:
     def load(cls, yaml_path: str | os.PathLike[str]) -> OccupancyGrid:
         """Reads a ROS map_server YAML + PGM pair (trinary interpretation, as map_server's
         default mode): occupied 100, free 0, unknown -1."""
+        import yaml
+
         from fusion_slam.yaml_numbers import load_yaml
 
         yaml_path = Path(yaml_path)
-        meta = load_yaml(yaml_path.read_text())
+        try:
+            meta = load_yaml(yaml_path.read_text())
+        except yaml.YAMLError as exc:
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else "syntax error"
+            raise ValueError(f"{yaml_path}: not valid YAML ({first})") from None
+        if not isinstance(meta, dict):
+            raise ValueError(f"{yaml_path}: a map YAML must be a mapping (image, resolution, …)")
         for key in ("image", "resolution", "origin"):
             if key not in meta:
                 raise ValueError(f"{yaml_path}: map YAML lacks {key!r}")
