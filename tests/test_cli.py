@@ -230,6 +230,18 @@ def test_run_on_simulated_carmen_log(capsys, tmp_path):
     assert not (out / "corrected.clf").exists()
 
 
+def test_quiet_hides_notes_but_not_warnings(capsys, tmp_path):
+    # A bag option on a sim: input does not apply; the warning says so even with --quiet.
+    argv = ["run", "sim:turtlebot3_world", "--duration", "2", "--particles", "2", "--no-figure"]
+    argv += ["--scan-topic", "/scan", "--out", str(tmp_path / "out"), "--quiet"]
+    code, stdout, err = _run(capsys, *argv)
+    assert code == 0, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("fusion-slam: warning: "), err
+    assert "--scan-topic" in lines[0] or "scan_topic" in lines[0], err
+    assert "ATE RMSE" in stdout
+
+
 def test_run_sim_with_config_file(capsys, tmp_path):
     config = tmp_path / "gmapping.yaml"
     config.write_text("slam_gmapping:\n  particles: 3\n  linearUpdate: 0.2\n")

@@ -24,7 +24,7 @@ from fusion_slam.pipeline import (
     run_pipeline,
 )
 from fusion_slam.pipeline.metrics import relations_within
-from fusion_slam.pipeline.report import run_rows
+from fusion_slam.pipeline.report import mean_std, run_rows
 
 DATA = RADISH
 INTEL = DATA / "intel.clf.bz2"
@@ -392,3 +392,12 @@ def test_carmen_odometry_choice(tmp_path):
     assert "interpolated" not in kept.description
     with pytest.raises(InputError, match="CARMEN odometry must be"):
         open_source(str(log), carmen_odometry="nearest")
+
+
+def test_mean_std_of_one_value_prints_no_nan():
+    from fusion_slam.eval.statistics import ErrorStats
+
+    assert mean_std(ErrorStats.from_values(np.array([0.5, 0.7]))) == "0.6000 ± 0.1414"
+    # One value has no sample standard deviation: the mean alone, not "± nan".
+    assert mean_std(ErrorStats.from_values(np.array([0.25]))) == "0.2500 (1 value)"
+    assert mean_std(None) == "-"

@@ -169,7 +169,7 @@ def _add_output_options(p: argparse.ArgumentParser, default_out: str) -> None:
         "-q",
         "--quiet",
         action="store_true",
-        help="no progress bar and no notes on stderr; results are still printed",
+        help="no progress bar and no notes on stderr; warnings and results are still printed",
     )
 
 
@@ -635,11 +635,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # --help, --version
         return exc.code if isinstance(exc.code, int) else 0
 
-    quiet = getattr(args, "quiet", False)
-
     def show_warning(message: Warning | str, category: type[Warning], *_: object) -> None:
-        if not quiet:
-            print(f"{PROG}: warning: {_one_line(message)}", file=sys.stderr)
+        # Even with --quiet: a warning says that data was dropped or an option ignored.
+        print(f"{PROG}: warning: {_one_line(message)}", file=sys.stderr)
 
     with warnings.catch_warnings():
         warnings.showwarning = show_warning  # type: ignore[assignment]

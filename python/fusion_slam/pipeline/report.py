@@ -120,11 +120,13 @@ def number(value: float | None, digits: int = 4, unit: str = "") -> str:
 
 
 def mean_std(stats: ErrorStats | None, digits: int = 4) -> str:
-    """``"mean ± std"`` with ``digits`` decimals, ``"-"`` for ``None``."""
+    """``"mean ± std"`` with ``digits`` decimals, ``"-"`` for ``None``; the mean alone, marked
+    ``(1 value)``, when one value has no sample standard deviation."""
     if stats is None:
         return "-"
-    std = "nan" if math.isnan(stats.std) else f"{stats.std:.{digits}f}"
-    return f"{stats.mean:.{digits}f} ± {std}"
+    if stats.count == 1:
+        return f"{stats.mean:.{digits}f} (1 value)"
+    return f"{stats.mean:.{digits}f} ± {stats.std:.{digits}f}"
 
 
 def metric_rows(metrics: TrajectoryMetrics) -> list[tuple[str, str]]:
