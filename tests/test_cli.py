@@ -242,6 +242,25 @@ def test_quiet_hides_notes_but_not_warnings(capsys, tmp_path):
     assert "ATE RMSE" in stdout
 
 
+def test_results_are_printed_when_the_outputs_cannot_be_written(capsys, tmp_path, monkeypatch):
+    import errno
+
+    import fusion_slam.io.outputs as outputs
+
+    def disk_full(*_args, **_kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(outputs, "write_outputs", disk_full)
+    argv = ["run", "sim:turtlebot3_world", "--duration", "2", "--particles", "2", "--quiet"]
+    code, stdout, err = _run(capsys, *argv, "--out", str(tmp_path / "out"))
+    _assert_one_line_error(code, err)
+    assert "No space left on device" in err
+    assert "ATE RMSE" in stdout  # the finished run's figures are not lost
+    code, stdout, err = _run(capsys, "demo", "--duration", "2", "--particles", "2", "--quiet")
+    _assert_one_line_error(code, err)
+    assert "ATE RMSE" in stdout
+
+
 def test_run_sim_with_config_file(capsys, tmp_path):
     config = tmp_path / "gmapping.yaml"
     config.write_text("slam_gmapping:\n  particles: 3\n  linearUpdate: 0.2\n")
@@ -390,6 +409,7 @@ MISTAKES = [
     ["run", "sim:atlantis"],
     ["run", "sim:office_loop", "--route", "nosuch"],
     ["run", "{log}", "--out", "{root}/notes.txt"],
+    ["run", "{log}", "--out", "{root}/notes.txt/maps"],
     ["run"],
     ["explode"],
     [],

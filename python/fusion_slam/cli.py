@@ -442,12 +442,11 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
     }
 
 
-def _print_run(result: PipelineResult, out: Path) -> None:
+def _print_run(result: PipelineResult) -> None:
     print(format_table(("run", ""), run_rows(result)))
     print()
     print(result_table(result))
     print()
-    print(f"outputs in {out}")
 
 
 def _open_input(spec: str, args: argparse.Namespace) -> Source:
@@ -465,9 +464,17 @@ def _open_input(spec: str, args: argparse.Namespace) -> Source:
 
 
 def _check_out_dir(out: Path) -> None:
-    """Refuses an output path that is a file, before any long work."""
+    """Refuses, before any long work, an output path that is a file or lies under one, and
+    one whose nearest existing directory cannot be written to (nothing is created here)."""
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} is a file; give a directory (it is created if missing)")
+    existing = out.absolute()
+    while not existing.exists():
+        existing = existing.parent
+    if not existing.is_dir():
+        raise InputError(f"--out {out} lies under {existing}, which is a file")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise InputError(f"--out {out}: cannot write into {existing}")
 
 
 def _write(
@@ -496,7 +503,6 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     kwargs = _pipeline_kwargs(args)
     result = run_pipeline(source, method="fusion", **kwargs)
     out = Path(args.out)
-    files = _write(result, out, figure=not args.no_figure, files=DEMO_FILES)
     ate, odo = result.metrics.ate, result.odometry_metrics.ate
     print(
         f"{DEMO_WORLD}: fusion filter, {result.config.particles} particles, "
@@ -520,6 +526,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         f"compute time: {result.wall_time_s:.1f} s for {result.processed_scans} processed scans "
         f"({number(result.ms_per_processed_scan, 1)} ms each); simulation {simulated:.1f} s"
     )
+    # Written after the figures are printed, so a full disk does not hide the results.
+    files = _write(result, out, figure=not args.no_figure, files=DEMO_FILES)
     names = ", ".join(sorted(p.name for p in files.values()))
     print(f"wrote {names} in {out.resolve()}")
     return 0
@@ -533,8 +541,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
         args.input, method=args.method, relations=args.relations, **_pipeline_kwargs(args)
     )
     out = Path(args.out)
+    _print_run(result)  # before writing, so a full disk does not hide the results
     _write(result, out, figure=not args.no_figure)
-    _print_run(result, out)
+    print(f"outputs in {out}")
     return 0
 
 
