@@ -97,6 +97,14 @@ impl ProposalOutcome {
     }
 }
 
+/// A rayon pool of `threads` workers (0: one per core).
+fn worker_pool(threads: usize) -> Result<rayon::ThreadPool, SlamError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| SlamError::config(format!("cannot start {threads} worker threads: {e}")))
+}
+
 /// The SLAM filter.
 pub struct SlamFilter {
     config: SlamConfig,
@@ -183,15 +191,7 @@ impl SlamFilter {
             config.sample_range_theta,
             config.sample_step_theta,
         );
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(config.threads)
-            .build()
-            .map_err(|e| {
-                SlamError::config(format!(
-                    "cannot start {} worker threads: {e}",
-                    config.threads
-                ))
-            })?;
+        let pool = worker_pool(config.threads)?;
         let particles = (0..config.particles)
             .map(|_| Particle {
                 pose: initial_pose.unwrap_or_default(),
@@ -219,6 +219,31 @@ impl SlamFilter {
             travel_since_update: (0.0, 0.0),
             delay,
             diagnostics: StepDiagnostics::default(),
+        })
+    }
+
+    /// An independent copy of the filter in its current state, with its own worker pool.
+    /// The particles' maps share their tiles copy-on-write, so the copy is cheap. Random
+    /// draws are keyed by the seed, the step and the particle, so the copy and the original
+    /// give the same results when given the same scans.
+    pub fn try_clone(&self) -> Result<Self, SlamError> {
+        Ok(Self {
+            config: self.config.clone(),
+            laser: self.laser.clone(),
+            model: self.model.clone(),
+            matcher: self.matcher.clone(),
+            motion: self.motion.clone(),
+            samples: self.samples.clone(),
+            max_usable_range: self.max_usable_range,
+            pool: worker_pool(self.config.threads)?,
+            particles: self.particles.clone(),
+            steps: self.steps.clone(),
+            initial_pose: self.initial_pose,
+            last_processed: self.last_processed,
+            processed_count: self.processed_count,
+            travel_since_update: self.travel_since_update,
+            delay: self.delay.clone(),
+            diagnostics: self.diagnostics,
         })
     }
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -43,3 +45,26 @@ def test_slam_on_turtlebot3_world_beats_odometry(world_run, method):
     assert slam_ate < 0.3 * odo_ate, f"{method}: ATE {slam_ate:.3f} m vs odometry {odo_ate:.3f} m"
     acc = map_accuracy(slam.map(), sim.true_grid(0.05), tolerance=0.1)
     assert acc.precision > 0.8, acc
+
+
+@pytest.mark.parametrize("make_copy", [copy.copy, copy.deepcopy])
+def test_a_copied_filter_is_independent_and_continues_identically(world_run, make_copy):
+    _, frames = world_run
+    frames = frames[:120]
+    config = SlamConfig(method="fusion", particles=6, seed=3, threads=2, linear_update=0.2)
+    slam = FusionSlam(config, world_run[0].laser, initial_pose=frames[0].truth)
+    for f in frames[:60]:
+        slam.step(f.ranges, f.odom, f.stamp)
+    twin = make_copy(slam)
+    before_map, before_traj = twin.map().data.copy(), twin.trajectory()
+    for f in frames[60:]:
+        slam.step(f.ranges, f.odom, f.stamp)
+    # Stepping the original left the copy as it was (no shared core, no shared map tiles).
+    assert twin.processed_scans < slam.processed_scans
+    np.testing.assert_array_equal(twin.map().data, before_map)
+    np.testing.assert_array_equal(twin.trajectory(), before_traj)
+    # Given the same scans, the copy reaches the same state as the original.
+    for f in frames[60:]:
+        twin.step(f.ranges, f.odom, f.stamp)
+    np.testing.assert_array_equal(twin.trajectory(), slam.trajectory())
+    np.testing.assert_array_equal(twin.map().data, slam.map().data)

@@ -18,6 +18,9 @@ class Filter:
     ) -> None:
         """config: SlamConfig fields; laser: (angle_min rad, angle_increment rad, count,
         range_min m, range_max m, offset_x m, offset_y m, offset_yaw rad)."""
+    def __copy__(self) -> Filter:
+        """An independent copy in the current state (its own worker pool)."""
+    def __deepcopy__(self, memo: Any) -> Filter: ...
     def step(
         self, ranges: npt.NDArray[np.float64], odom: tuple[float, float, float], stamp: float
     ) -> tuple[float, float, float]:

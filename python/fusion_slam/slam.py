@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
+import copy
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal, NamedTuple, get_args
+from typing import Any, Literal, NamedTuple, get_args
 
 import numpy as np
 
@@ -134,6 +135,20 @@ class FusionSlam:
         self._core = _core.Filter(config.to_dict(), geometry, init)
         self._initial_pose = Pose(*init) if init is not None else Pose(0.0, 0.0, 0.0)
         self._last_stamp: float | None = None
+
+    def __copy__(self) -> FusionSlam:
+        """An independent filter in the same state: stepping one leaves the other as it was.
+        The maps share their unchanged tiles, so a copy costs little memory. Given the same
+        scans, the copy and the original give the same poses (the seed keys every draw by
+        step and particle). ``copy.copy`` and ``copy.deepcopy`` both make this copy; sharing
+        the core between two objects would let one silently advance the other."""
+        twin = object.__new__(type(self))
+        twin.__dict__.update(self.__dict__)
+        twin._core = copy.copy(self._core)
+        return twin
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> FusionSlam:
+        return self.__copy__()
 
     @property
     def config(self) -> SlamConfig:

@@ -133,6 +133,17 @@ pub struct PyFilter {
 
 #[pymethods]
 impl PyFilter {
+    /// An independent copy in the current state (`copy.copy` and `copy.deepcopy`).
+    fn __copy__(&self) -> PyResult<Self> {
+        Ok(Self {
+            inner: self.inner.try_clone().map_err(to_py)?,
+        })
+    }
+
+    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyResult<Self> {
+        self.__copy__()
+    }
+
     /// config: dict of SlamConfig fields; laser: (angle_min rad, angle_increment rad, count,
     /// range_min m, range_max m, offset_x m, offset_y m, offset_yaw rad); initial_pose: map-frame
     /// pose of the first step, or None for the odometry frame.
