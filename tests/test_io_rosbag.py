@@ -105,9 +105,10 @@ def write_bag(
     extra_scan_topic: bool = False,
     mount_on_tf: bool = False,
     second_child: bool = False,
+    mcap: bool = False,
 ) -> None:
     m = Messages(ros1)
-    writer: Any = Writer1(path) if ros1 else _writer2(path)
+    writer: Any = Writer1(path) if ros1 else _writer2(path, mcap=mcap)
     with writer:
         scan_conn = writer.add_connection("/scan", SCAN, typestore=m.ts)
         extra = writer.add_connection("/scan2", SCAN, typestore=m.ts) if extra_scan_topic else None
@@ -145,7 +146,11 @@ def write_bag(
                     writer.write(extra, ns, m.serialize(m.scan(stamp, ranges), SCAN))
 
 
-def _writer2(path: Path) -> Any:
+def _writer2(path: Path, *, mcap: bool = False) -> Any:
+    if mcap:  # the default storage of ROS 2 since Iron
+        from rosbags.rosbag2 import StoragePlugin
+
+        return Writer2(path, version=9, storage_plugin=StoragePlugin.MCAP)
     try:
         return Writer2(path, version=9)
     except TypeError:  # rosbags < 0.11 has no version argument
@@ -180,6 +185,17 @@ def test_scans_with_interpolated_odometry(tmp_path: Path, ros1: bool, use_tf: bo
         assert log.laser_offset_source == "tf base_link -> laser"
     else:
         assert laser.offset == (0.0, 0.0, 0.0)
+
+
+def test_ros2_mcap_storage(tmp_path: Path) -> None:
+    path = tmp_path / "run_mcap"
+    write_bag(path, ros1=False, use_tf=True, mcap=True)
+    assert list(path.glob("*.mcap")), "the bag should be stored as mcap"
+    log = read_bag(path)
+    assert len(log.scans) == 10 and log.dropped_scans == 1
+    for k, scan in enumerate(log.scans):
+        assert scan.odom == pytest.approx(odom_pose(100.05 + 0.2 * k), abs=1e-6)
+    assert log.scans[0].laser.offset[:2] == pytest.approx((0.2, 0.05), abs=1e-6)
 
 
 def test_topic_selection(tmp_path: Path) -> None:
