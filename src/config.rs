@@ -202,6 +202,8 @@ pub const MAX_PARTICLES: usize = 100_000;
 pub const MAX_THREADS: usize = 1024;
 /// The most matcher halvings: after 40 the step is below 1e-13 m.
 pub const MAX_ITERATIONS: usize = 40;
+/// The widest likelihood window, in cells each side of the endpoint.
+pub const MAX_KERNEL_SIZE: u32 = 16;
 
 impl SlamConfig {
     /// Checks every value; the message names the parameter and what it must be.
@@ -232,9 +234,9 @@ impl SlamConfig {
         }
         non_negative("max_range", self.max_range)?;
         non_negative("max_usable_range", self.max_usable_range)?;
-        if self.kernel_size > 16 {
+        if self.kernel_size > MAX_KERNEL_SIZE {
             return Err(SlamError::config(format!(
-                "kernel_size must be <= 16 cells, got {}",
+                "kernel_size must be <= {MAX_KERNEL_SIZE} cells, got {}",
                 self.kernel_size
             )));
         }

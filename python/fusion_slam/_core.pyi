@@ -6,6 +6,8 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+LIMITS: dict[str, int]
+"""Upper bounds of the config's int fields: particles, threads, iterations, kernel_size."""
 
 class Filter:
     """The particle filter behind :class:`fusion_slam.FusionSlam`."""

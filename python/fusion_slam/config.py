@@ -9,13 +9,16 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, Literal
 
+from fusion_slam import _core
+
 __all__ = ["SlamConfig", "GMAPPING_PARAMETERS", "GMAPPING_NO_EQUIVALENT"]
 
 Method = Literal["rbpf", "gmapping", "fusion"]
 ResamplerName = Literal["systematic", "residual", "multinomial"]
 
-# Upper bounds of the int fields (the core's limits; the others fit 32 bits).
-_INT_MAX = {"particles": 100_000, "threads": 1024, "iterations": 40, "seed": 2**64 - 1}
+# Upper bounds of the int fields: the core's own limits, and the seed's 64 bits (the other
+# int fields must fit 32 bits).
+_INT_MAX: dict[str, int] = {**_core.LIMITS, "seed": 2**64 - 1}
 _METHODS = ("rbpf", "gmapping", "fusion")
 _RESAMPLERS = ("systematic", "residual", "multinomial")
 
@@ -218,8 +221,6 @@ class SlamConfig:
             raise ValueError(
                 f"SlamConfig.resample_threshold must be in [0, 1], got {self.resample_threshold}"
             )
-        if self.kernel_size > 16:
-            raise ValueError(f"SlamConfig.kernel_size must be <= 16 cells, got {self.kernel_size}")
 
     def replace(self, **changes: Any) -> SlamConfig:
         """A copy with some fields changed (validated again)."""
