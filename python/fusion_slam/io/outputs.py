@@ -12,6 +12,7 @@
 | ``diagnostics.csv`` | the filter's per-step diagnostics |
 | ``summary.json`` | input, method, particles, scans, processed_scans, wall_time_s, |
 |  | ms_per_processed_scan, peak_rss_mb, diagnostics summary, config, and the metrics |
+|  | (strict JSON: a NaN or infinite value, e.g. ``temporal_update: .inf``, is ``null``) |
 """
 
 from __future__ import annotations
