@@ -29,47 +29,50 @@ impl Method {
 /// Every parameter of the filter.
 #[derive(Clone, Debug)]
 pub struct SlamConfig {
+    /// Which filter: `rbpf`, `gmapping` or `fusion` (ALGORITHM.md).
     pub method: Method,
-    /// Number of particles [particles].
+    /// Number of particles (slam_gmapping `particles`).
     pub particles: usize,
     /// Seed of all random streams.
     pub seed: u64,
     /// Worker threads; 0 = one per core. Results do not depend on it.
     pub threads: usize,
 
-    /// Map resolution, metres per cell [delta].
+    /// Map resolution, metres per cell (slam_gmapping `delta`).
     pub resolution: f64,
-    /// Occupied when hits/visits exceeds this [occ_thresh].
+    /// Occupied when hits/visits exceeds this (slam_gmapping `occ_thresh`).
     pub occ_threshold: f64,
-    /// Readings at or beyond this are no-return, metres; 0 = the laser's range_max [maxRange].
+    /// Readings at or beyond this are no-return, metres; 0 = the laser's range_max
+    /// (slam_gmapping `maxRange`).
     pub max_range: f64,
     /// Beams are cut here: beyond it a return only clears free space, metres; 0 = max_range
-    /// [maxUrange].
+    /// (slam_gmapping `maxUrange`).
     pub max_usable_range: f64,
-    /// Whether a no-return clears free space up to `max_usable_range`.
+    /// Whether a reading at or beyond the laser's range_max (+inf included) clears free space
+    /// up to `max_usable_range` (NaN and readings at or below range_min never do).
     pub clear_no_return: bool,
 
-    /// Search window half-width, cells [kernelSize].
+    /// Search window half-width, cells (slam_gmapping `kernelSize`).
     pub kernel_size: u32,
-    /// Matcher score width, m² [sigma].
+    /// Matcher score width, m² (slam_gmapping `sigma`).
     pub score_sigma: f64,
-    /// Likelihood width, m² [lsigma].
+    /// Likelihood width, m² (slam_gmapping `lsigma`).
     pub likelihood_sigma: f64,
     /// Distance counted for a beam that matches nothing, metres.
     pub unmatched_distance: f64,
     /// Weight increments are divided by this times the number of particles, as slam_gmapping
-    /// does [ogain].
+    /// does (slam_gmapping `ogain`).
     pub observation_gain: f64,
-    /// Beams skipped between used beams in the likelihood [lskip].
+    /// Beams skipped between used beams in the likelihood (slam_gmapping `lskip`).
     pub beam_skip: usize,
 
-    /// Matcher translation step, metres [lstep].
+    /// Matcher translation step, metres (slam_gmapping `lstep`).
     pub linear_step: f64,
-    /// Matcher rotation step, radians [astep].
+    /// Matcher rotation step, radians (slam_gmapping `astep`).
     pub angular_step: f64,
-    /// Matcher step halvings [iterations].
+    /// Matcher step halvings (slam_gmapping `iterations`).
     pub iterations: u32,
-    /// A match scoring at or below this fails [minimumScore].
+    /// A match scoring at or below this fails (slam_gmapping `minimumScore`).
     pub min_score: f64,
 
     /// Odometry model α1 (rotation from rotation), rad²/rad² [(stt/2)²].
@@ -85,25 +88,25 @@ pub struct SlamConfig {
     /// Motion noise floor, radians (standard deviation).
     pub motion_min_std_theta: f64,
 
-    /// Process a scan after this much travel, metres [linearUpdate].
+    /// Process a scan after this much travel, metres (slam_gmapping `linearUpdate`).
     pub linear_update: f64,
-    /// ... or this much rotation, radians [angularUpdate].
+    /// ... or this much rotation, radians (slam_gmapping `angularUpdate`).
     pub angular_update: f64,
-    /// ... or this much time, seconds; negative = never [temporalUpdate].
+    /// ... or this much time, seconds; negative = never (slam_gmapping `temporalUpdate`).
     pub temporal_update: f64,
 
-    /// Adaptive resampling when N_e < threshold·N [resampleThreshold].
+    /// Adaptive resampling when N_e < threshold·N (slam_gmapping `resampleThreshold`).
     pub resample_threshold: f64,
     /// Resampler of the adaptive policies (`gmapping`, and `fusion` with F3).
     pub resampler: Resampler,
 
-    /// Fused proposal sample grid, ± metres [llsamplerange].
+    /// Fused proposal sample grid, ± metres (slam_gmapping `llsamplerange`).
     pub sample_range_xy: f64,
-    /// ... step, metres [llsamplestep].
+    /// ... step, metres (slam_gmapping `llsamplestep`).
     pub sample_step_xy: f64,
-    /// ... ± radians [lasamplerange].
+    /// ... ± radians (slam_gmapping `lasamplerange`).
     pub sample_range_theta: f64,
-    /// ... step, radians [lasamplestep].
+    /// ... step, radians (slam_gmapping `lasamplestep`).
     pub sample_step_theta: f64,
     /// F1: draw the pose from the fused Gaussian (else keep the matched pose).
     pub fused_proposal: bool,
@@ -204,6 +207,8 @@ pub const MAX_THREADS: usize = 1024;
 pub const MAX_ITERATIONS: usize = 40;
 /// The widest likelihood window, in cells each side of the endpoint.
 pub const MAX_KERNEL_SIZE: u32 = 16;
+/// The longest scan latency, seconds (the odometry of that long is kept for interpolation).
+pub const MAX_SCAN_LATENCY_S: f64 = 60.0;
 
 impl SlamConfig {
     /// Checks every value; the message names the parameter and what it must be.
@@ -275,6 +280,12 @@ impl SlamConfig {
                 "motion_min_std_xy and motion_min_std_theta must be > 0 (they keep the motion density finite)",
             ));
         }
+        if self.scan_latency > MAX_SCAN_LATENCY_S {
+            return Err(SlamError::config(format!(
+                "scan_latency must be <= {MAX_SCAN_LATENCY_S} s, got {}",
+                self.scan_latency
+            )));
+        }
         if self.temporal_update.is_nan() {
             return Err(SlamError::config(
                 "temporal_update must be a number (negative = off)",
@@ -287,20 +298,48 @@ impl SlamConfig {
                 self.resample_threshold
             )));
         }
+        // Counted in floating point: a tiny step must not wrap an integer.
         let k = |r: f64, s: f64| {
             if r > 0.0 && s > 0.0 {
-                2 * (r / s + 1e-9).floor() as usize + 1
+                2.0 * (r / s + 1e-9).floor() + 1.0
             } else {
-                1
+                1.0
             }
         };
-        let samples = k(self.sample_range_xy, self.sample_step_xy).pow(2)
+        let samples = k(self.sample_range_xy, self.sample_step_xy).powi(2)
             * k(self.sample_range_theta, self.sample_step_theta);
-        if samples > 4096 {
+        if samples.is_nan() || samples > 4096.0 {
             return Err(SlamError::config(format!(
                 "the fused proposal grid has {samples} poses; at most 4096 are allowed"
             )));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tiny_sample_step_is_refused_without_wrapping() {
+        // 0.01 m / 1e-300 m poses per side: the count must not wrap to a small integer.
+        let c = SlamConfig {
+            sample_step_xy: 1e-300,
+            ..SlamConfig::default()
+        };
+        let err = c.validate().unwrap_err().to_string();
+        assert!(err.contains("fused proposal grid"), "{err}");
+        assert!(SlamConfig::default().validate().is_ok());
+    }
+
+    #[test]
+    fn scan_latency_has_an_upper_bound() {
+        let c = |s| SlamConfig {
+            scan_latency: s,
+            ..SlamConfig::default()
+        };
+        assert!(c(MAX_SCAN_LATENCY_S).validate().is_ok());
+        assert!(c(MAX_SCAN_LATENCY_S * 2.0).validate().is_err());
     }
 }

@@ -348,6 +348,13 @@ impl SlamFilter {
                     last.stamp
                 )));
             }
+            if !(stamp - last.stamp).is_finite() {
+                return Err(SlamError::input(format!(
+                    "stamp {stamp} s is too far from the last one ({} s): their difference \
+                     overflows",
+                    last.stamp
+                )));
+            }
         }
         self.check_map_extent(ranges, odom)
     }
@@ -369,30 +376,17 @@ impl SlamFilter {
         // Tiles the grid would hold after this step with the robot at `pose`.
         let tiles_after = |pose: Pose2, grid: &OccupancyGrid, margin: f64| {
             let reach = longest + laser.offset.x.hypot(laser.offset.y) + margin;
-            let res = grid.resolution();
-            let corners = [
-                (pose.x - reach) / res,
-                (pose.y - reach) / res,
-                (pose.x + reach) / res,
-                (pose.y + reach) / res,
-            ];
-            if !corners.iter().all(|c| c.abs() <= MAX_CELL_INDEX) {
-                return Err(SlamError::input(format!(
+            tiles_after_scan(grid, &pose, reach).ok_or_else(|| {
+                SlamError::input(format!(
                     "this step would put the robot at ({}, {}) m, beyond the map's reach of \
                      ±{:.0} m from its origin (the odometry moved {} m since the last step): \
                      check the odometry for a jump",
                     metres(pose.x),
                     metres(pose.y),
-                    MAX_CELL_INDEX * res,
+                    MAX_CELL_INDEX * grid.resolution(),
                     metres(jump),
-                )));
-            }
-            Ok(grid.tiles_after_covering(CellRect {
-                min_x: corners[0].floor() as i32,
-                min_y: corners[1].floor() as i32,
-                max_x: corners[2].floor() as i32,
-                max_y: corners[3].floor() as i32,
-            }))
+                ))
+            })
         };
         let most = match self.last_processed {
             Some((odom_then, _)) => {
@@ -446,7 +440,8 @@ impl SlamFilter {
     pub fn step(&mut self, ranges: &[f64], odom: Pose2, stamp: f64) -> Result<Pose2, SlamError> {
         self.validate_step(ranges, &odom, stamp)?;
         let started = Instant::now();
-        let odom = self.delay.at_scan(stamp, odom);
+        let mut delay = self.delay.clone();
+        let odom = delay.at_scan(stamp, odom);
         let index = self.steps.len();
         let travel = match self.steps.last() {
             Some(prev) => {
@@ -459,9 +454,9 @@ impl SlamFilter {
             None => (0.0, 0.0),
         };
         let process = self.should_process(travel, stamp);
-        self.travel_since_update = if process { (0.0, 0.0) } else { travel };
-        self.steps.push(StepRecord { stamp, odom });
-        if process {
+        // Everything that can fail happens before the filter changes: a refused step leaves
+        // it as it was.
+        let work = if process {
             let scan = PreparedScan::new(
                 &self.laser,
                 ranges,
@@ -469,11 +464,25 @@ impl SlamFilter {
                 self.config.beam_skip,
                 self.config.clear_no_return,
             );
-            if self.last_processed.is_none() {
-                self.first_scan(&scan, index);
-            } else {
-                let u = self.last_processed.unwrap().0.relative(&odom);
-                self.update(&scan, &u, index);
+            let outcomes = match self.last_processed {
+                Some((odom_then, _)) => {
+                    let outcomes = self.propose_all(&scan, &odom_then.relative(&odom));
+                    self.check_proposals(&scan, &outcomes)?;
+                    Some(outcomes)
+                }
+                None => None,
+            };
+            Some((scan, outcomes))
+        } else {
+            None
+        };
+        self.delay = delay;
+        self.travel_since_update = if process { (0.0, 0.0) } else { travel };
+        self.steps.push(StepRecord { stamp, odom });
+        if let Some((scan, outcomes)) = work {
+            match outcomes {
+                None => self.first_scan(&scan, index),
+                Some(outcomes) => self.update(&scan, outcomes, index),
             }
             self.last_processed = Some((odom, stamp));
             self.processed_count += 1;
@@ -585,10 +594,11 @@ impl SlamFilter {
         }
     }
 
-    fn update(&mut self, scan: &PreparedScan, u: &Pose2, index: usize) {
+    /// Every particle's proposal for the motion `u` (nothing changes yet).
+    fn propose_all(&self, scan: &PreparedScan, u: &Pose2) -> Vec<ProposalOutcome> {
         let seed = self.config.seed;
         let step_key = self.processed_count;
-        let outcomes: Vec<ProposalOutcome> = self.pool.install(|| {
+        self.pool.install(|| {
             self.particles
                 .par_iter()
                 .enumerate()
@@ -597,7 +607,57 @@ impl SlamFilter {
                     self.propose(p, scan, u, &mut rng)
                 })
                 .collect()
-        });
+        })
+    }
+
+    /// Refuses proposals that the map could not take or the weights could not hold: a pose
+    /// that is not finite, or whose scan would grow the particle's map past [`MAX_TILES`] or
+    /// the cell index range, or a weight increment that is not finite. The odometry is checked
+    /// before (`check_map_extent`); this catches what the settings do on top of it (a motion
+    /// noise of kilometres, a matcher or sample step of kilometres, weights that overflow).
+    fn check_proposals(
+        &self,
+        scan: &PreparedScan,
+        outcomes: &[ProposalOutcome],
+    ) -> Result<(), SlamError> {
+        let offset = self.laser.offset;
+        let reach = scan
+            .hit_points
+            .iter()
+            .chain(&scan.free_points)
+            .map(|p| p[0].hypot(p[1]))
+            .fold(0.0, f64::max)
+            + offset.x.hypot(offset.y)
+            + 1.0;
+        for (i, (p, o)) in self.particles.iter().zip(outcomes).enumerate() {
+            let tiles = tiles_after_scan(&p.grid, &o.pose, reach);
+            if tiles.is_none_or(|t| t > MAX_TILES) {
+                let moved = p.pose.relative(&o.pose);
+                return Err(SlamError::input(format!(
+                    "particle {i}'s proposal for this step is ({}, {}) m, {} m from its last \
+                     pose, which its map cannot take (at most {MAX_TILES} tiles within ±{:.0} m \
+                     of the origin): check the motion noise (alpha1-alpha4, motion_min_std_*) \
+                     and the matcher and sample step sizes",
+                    metres(o.pose.x),
+                    metres(o.pose.y),
+                    metres(moved.x.hypot(moved.y)),
+                    MAX_CELL_INDEX * p.grid.resolution(),
+                )));
+            }
+            if !o.log_weight_increment.is_finite() {
+                return Err(SlamError::input(format!(
+                    "particle {i}'s weight increment for this step is {} (not a finite number): \
+                     check likelihood_sigma, unmatched_distance and observation_gain",
+                    o.log_weight_increment
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    fn update(&mut self, scan: &PreparedScan, outcomes: Vec<ProposalOutcome>, index: usize) {
+        let seed = self.config.seed;
+        let step_key = self.processed_count;
         for (p, o) in self.particles.iter_mut().zip(&outcomes) {
             p.pose = o.pose;
             p.log_weight += o.log_weight_increment;
@@ -715,6 +775,27 @@ impl SlamFilter {
 }
 
 /// A length for a message: two decimals, or three significant digits when huge.
+/// Tiles `grid` would hold after a scan reaching `reach` metres around `pose`; `None` when
+/// the pose is not finite or the scan would reach beyond the cell index range.
+fn tiles_after_scan(grid: &OccupancyGrid, pose: &Pose2, reach: f64) -> Option<u64> {
+    let res = grid.resolution();
+    let corners = [
+        (pose.x - reach) / res,
+        (pose.y - reach) / res,
+        (pose.x + reach) / res,
+        (pose.y + reach) / res,
+    ];
+    if !pose.is_finite() || !corners.iter().all(|c| c.abs() <= MAX_CELL_INDEX) {
+        return None;
+    }
+    Some(grid.tiles_after_covering(CellRect {
+        min_x: corners[0].floor() as i32,
+        min_y: corners[1].floor() as i32,
+        max_x: corners[2].floor() as i32,
+        max_y: corners[3].floor() as i32,
+    }))
+}
+
 fn metres(v: f64) -> String {
     if v.abs() < 1e6 {
         format!("{v:.2}")
@@ -790,6 +871,27 @@ mod tests {
             f.step(&room.scan(&laser, t), *o, i as f64 * 0.2).unwrap();
         }
         (f.trajectory(), truth)
+    }
+
+    #[test]
+    fn a_proposal_beyond_the_map_is_refused_and_the_filter_is_unchanged() {
+        // Motion noise of 300 000 km passes validation; its draw must not reach the map.
+        let room = Room::office();
+        let laser = laser360();
+        let config = SlamConfig {
+            method: Method::Rbpf,
+            particles: 2,
+            motion_min_std_xy: 3e8,
+            ..SlamConfig::default()
+        };
+        let start = Pose2::new(1.0, 0.8, 0.0);
+        let mut f = SlamFilter::new(config, laser.clone(), Some(start)).unwrap();
+        f.step(&room.scan(&laser, &start), start, 0.0).unwrap();
+        let moved = Pose2::new(1.6, 0.8, 0.0);
+        let err = f.step(&room.scan(&laser, &moved), moved, 1.0).unwrap_err();
+        assert!(err.to_string().contains("proposal"), "{err}");
+        assert_eq!((f.step_count(), f.processed_count), (1, 1));
+        assert_eq!(f.particles()[0].pose, start);
     }
 
     #[test]

@@ -16,7 +16,7 @@ pub const TILE_SIDE: i32 = 1 << TILE_BITS;
 const TILE_MASK: i32 = TILE_SIDE - 1;
 const TILE_CELLS: usize = (TILE_SIDE * TILE_SIDE) as usize;
 /// The most tiles one grid's rectangle may hold: 2²² pointers (32 MiB per particle), about
-/// 3.3 km × 3.3 km at 0.05 m resolution, or a 100 km × 170 m strip.
+/// 3.3 km × 3.3 km at 0.05 m resolution, or a 100 km × 107 m strip.
 pub const MAX_TILES: u64 = 1 << 22;
 /// Cell indices stay within ±2³⁰, so that index arithmetic cannot overflow `i32`.
 pub const MAX_CELL_INDEX: f64 = (1u64 << 30) as f64;

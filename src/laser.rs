@@ -22,7 +22,12 @@ pub struct LaserGeometry {
     sin: Vec<f64>,
 }
 
+/// The most beams a scan may have (a 0.001° fan has 360 000).
+pub const MAX_BEAMS: usize = 1 << 20;
+
 impl LaserGeometry {
+    /// Checks and stores the geometry: angles in radians, ranges in metres, `offset` the
+    /// laser's pose on the robot.
     pub fn new(
         angle_min: f64,
         angle_increment: f64,
@@ -31,8 +36,10 @@ impl LaserGeometry {
         range_max: f64,
         offset: Pose2,
     ) -> Result<Self, SlamError> {
-        if count == 0 {
-            return Err(SlamError::config("laser count must be >= 1"));
+        if count == 0 || count > MAX_BEAMS {
+            return Err(SlamError::config(format!(
+                "laser count must be in 1..={MAX_BEAMS}, got {count}"
+            )));
         }
         if !angle_min.is_finite() || !angle_increment.is_finite() || angle_increment == 0.0 {
             return Err(SlamError::config(

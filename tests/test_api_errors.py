@@ -222,10 +222,72 @@ def test_a_full_turn_is_allowed_give_or_take_half_a_beam():
 
 
 def test_trajectory_particle_index_is_checked(slam):
-    with pytest.raises(ValueError, match="non-negative index"):
+    with pytest.raises(ValueError, match="out of range"):
         slam.trajectory(-1)
+    with pytest.raises(ValueError, match="out of range"):
+        slam.trajectory(2**70)  # not an OverflowError from the conversion
     with pytest.raises(ValueError, match="out of range"):
         slam.trajectory(4)
     with pytest.raises(TypeError, match="int index"):
         slam.trajectory(1.5)
     assert slam.trajectory(np.int64(3)).shape == slam.trajectory().shape
+
+
+def _steps_twice(config: SlamConfig) -> FusionSlam:
+    slam = FusionSlam(config, LaserSpec(-0.5, 0.5, 3, 0.0, 10.0))
+    slam.step(np.full(3, 2.0), (0.0, 0.0, 0.0), 0.0)
+    return slam
+
+
+@pytest.mark.parametrize(
+    "config",
+    [
+        SlamConfig(method="rbpf", particles=1, motion_min_std_xy=3e8),
+        SlamConfig(method="rbpf", particles=1, motion_min_std_xy=1e5),
+        SlamConfig(method="rbpf", particles=1, motion_min_std_xy=1e9),
+        SlamConfig(method="gmapping", particles=2, alpha3=1e308, alpha4=1e308),
+    ],
+    ids=["noise-3e8", "noise-1e5", "noise-1e9", "alpha-1e308"],
+)
+def test_a_proposal_the_map_cannot_take_is_refused_and_changes_nothing(config):
+    # Settings that pass validation but move a particle kilometres (or to infinity) used to
+    # panic, abort on a multi-GB allocation, or leave poses the map could not hold.
+    slam = _steps_twice(config)
+    steps, processed = slam.steps, slam.processed_scans
+    trajectory, grid = slam.trajectory(), slam.map().data.copy()
+    with pytest.raises(ValueError, match="proposal|beyond the map"):
+        slam.step(np.full(3, 2.0), (1.0, 0.0, 0.0), 1.0)
+    assert (slam.steps, slam.processed_scans) == (steps, processed)
+    np.testing.assert_array_equal(slam.trajectory(), trajectory)
+    np.testing.assert_array_equal(slam.map().data, grid)
+
+
+def test_weights_that_overflow_are_refused():
+    slam = _steps_twice(SlamConfig(particles=2, unmatched_distance=1e200, linear_update=0.1))
+    with pytest.raises(ValueError, match="weight increment"):
+        slam.step(np.full(3, 2.0), (0.5, 0.0, 0.0), 1.0)
+    assert slam.steps == 1
+
+
+def test_stamps_whose_difference_overflows_are_refused():
+    slam = FusionSlam(SlamConfig(particles=1), LaserSpec(-0.5, 0.5, 3, 0.0, 10.0))
+    slam.step(np.full(3, 2.0), (0.0, 0.0, 0.0), -1e308)
+    with pytest.raises(ValueError, match="overflows"):
+        slam.step(np.full(3, 2.0), (0.0, 0.0, 0.0), 1e308)
+
+
+def test_a_tiny_sample_step_is_refused_not_wrapped():
+    # 1e-300 m steps: the pose count used to wrap an integer to 3 and pass the check.
+    with pytest.raises(ValueError, match="fused proposal grid"):
+        FusionSlam(SlamConfig(sample_step_xy=1e-300), LaserSpec(-0.5, 0.5, 3, 0.0, 10.0))
+
+
+def test_beam_count_and_scan_latency_have_upper_bounds():
+    from fusion_slam import _core
+
+    most = _core.LIMITS["beams"]
+    LaserSpec(0.0, 1e-9, most, 0.0, 10.0)
+    with pytest.raises(ValueError, match="count must be in"):
+        LaserSpec(0.0, 1e-30, 2**62, 0.0, 10.0)
+    with pytest.raises(ValueError, match="scan_latency must be <= 60"):
+        SlamConfig(scan_latency=1e300)

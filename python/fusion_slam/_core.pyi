@@ -6,8 +6,9 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
-LIMITS: dict[str, int]
-"""Upper bounds of the config's int fields: particles, threads, iterations, kernel_size."""
+LIMITS: dict[str, int | float]
+"""The core's upper bounds: the config's particles, threads, iterations, kernel_size and
+scan_latency (s), and a laser's beams."""
 
 class Filter:
     """The particle filter behind :class:`fusion_slam.FusionSlam`."""

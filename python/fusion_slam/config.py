@@ -18,7 +18,13 @@ ResamplerName = Literal["systematic", "residual", "multinomial"]
 
 # Upper bounds of the int fields: the core's own limits, and the seed's 64 bits (the other
 # int fields must fit 32 bits).
-_INT_MAX: dict[str, int] = {**_core.LIMITS, "seed": 2**64 - 1}
+_INT_MAX: dict[str, int] = {
+    **{
+        name: int(_core.LIMITS[name])
+        for name in ("particles", "threads", "iterations", "kernel_size")
+    },
+    "seed": 2**64 - 1,
+}
 _METHODS = ("rbpf", "gmapping", "fusion")
 _RESAMPLERS = ("systematic", "residual", "multinomial")
 
@@ -57,7 +63,8 @@ class SlamConfig:
     """Beams are cut at this many metres: a longer return only clears free space; 0 = max_range
     [maxUrange]."""
     clear_no_return: bool = False
-    """Whether a no-return reading clears free space up to max_usable_range."""
+    """Whether a reading at or beyond the laser's range_max (+inf included) clears free space
+    up to max_usable_range; NaN and readings at or below range_min never do."""
 
     kernel_size: int = 1
     """Half-width of the likelihood's search window, cells [kernelSize]."""
@@ -213,6 +220,11 @@ class SlamConfig:
         for name in non_negative:
             if getattr(self, name) < 0.0:
                 raise ValueError(f"SlamConfig.{name} must be >= 0, got {getattr(self, name)}")
+        if self.scan_latency > _core.LIMITS["scan_latency"]:
+            raise ValueError(
+                f"SlamConfig.scan_latency must be <= {_core.LIMITS['scan_latency']:g} s, got "
+                f"{self.scan_latency}"
+            )
         if not 0.0 < self.occ_threshold < 1.0:
             raise ValueError(
                 f"SlamConfig.occ_threshold must be in (0, 1), got {self.occ_threshold}"

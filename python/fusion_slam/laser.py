@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from fusion_slam import _core
+
 __all__ = ["LaserSpec"]
 
 
@@ -53,8 +55,9 @@ class LaserSpec:
         if isinstance(self.count, bool) or not isinstance(self.count, (int, np.integer)):
             raise TypeError(f"LaserSpec.count must be an int, got {type(self.count).__name__}")
         object.__setattr__(self, "count", int(self.count))
-        if self.count < 1:
-            raise ValueError(f"LaserSpec.count must be >= 1, got {self.count}")
+        most = int(_core.LIMITS["beams"])
+        if not 1 <= self.count <= most:
+            raise ValueError(f"LaserSpec.count must be in 1..{most}, got {self.count}")
         if self.angle_increment == 0.0:
             raise ValueError("LaserSpec.angle_increment must be non-zero (radians)")
         # Up to a full turn, give or take half a beam: drivers and logs round the increment

@@ -263,8 +263,11 @@ class FusionSlam:
         if particle is not None:
             if isinstance(particle, bool) or not isinstance(particle, (int, np.integer)):
                 raise TypeError(f"particle must be an int index, got {particle!r}")
-            if particle < 0:
-                raise ValueError(f"particle must be a non-negative index, got {particle}")
+            if not 0 <= particle < self._config.particles:
+                raise ValueError(
+                    f"particle index {particle} out of range (the filter has "
+                    f"{self._config.particles} particles)"
+                )
             particle = int(particle)
         return self._core.trajectory(particle, between)
 

@@ -1,7 +1,7 @@
 //! The one place where core errors become Python exceptions.
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
-use pyo3::PyErr;
+use pyo3::{PyErr, PyResult};
 
 use crate::error::SlamError;
 
@@ -21,4 +21,11 @@ pub fn panic_to_py(payload: Box<dyn std::any::Any + Send>) -> PyErr {
     PyRuntimeError::new_err(format!(
         "internal error in fusion_slam core (please report): {msg}"
     ))
+}
+
+/// Runs `f`, turning a panic into `RuntimeError` (see [`panic_to_py`]): every entry point
+/// into the core goes through this or catches panics itself.
+pub fn guarded<T>(f: impl FnOnce() -> PyResult<T>) -> PyResult<T> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f))
+        .unwrap_or_else(|p| Err(panic_to_py(p)))
 }

@@ -8,7 +8,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt};
 
-use super::error::{panic_to_py, to_py};
+use super::error::{guarded, panic_to_py, to_py};
 use crate::config::{Method, SlamConfig};
 use crate::filter::SlamFilter;
 use crate::laser::LaserGeometry;
@@ -125,6 +125,18 @@ fn pose_tuple(p: Pose2) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
 }
 
+/// `map()`'s result: ROS values, probabilities, resolution m, origin x m, origin y m.
+type MapArrays<'py> = (
+    Bound<'py, PyArray2<i8>>,
+    Bound<'py, PyArray2<f32>>,
+    f64,
+    f64,
+    f64,
+);
+
+/// `particles()`'s result: poses (n, 3) and normalised weights (n,).
+type ParticleArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
 /// The particle filter (see `fusion_slam.FusionSlam`, which wraps it).
 #[pyclass(name = "Filter", module = "fusion_slam._core")]
 pub struct PyFilter {
@@ -135,12 +147,15 @@ pub struct PyFilter {
 impl PyFilter {
     /// An independent copy in the current state (`copy.copy` and `copy.deepcopy`).
     fn __copy__(&self) -> PyResult<Self> {
-        Ok(Self {
-            inner: self.inner.try_clone().map_err(to_py)?,
+        guarded(|| {
+            Ok(Self {
+                inner: self.inner.try_clone().map_err(to_py)?,
+            })
         })
     }
 
-    fn __deepcopy__(&self, _memo: &Bound<'_, PyAny>) -> PyResult<Self> {
+    fn __deepcopy__(&self, memo: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let _ = memo; // nothing inside refers to Python objects
         self.__copy__()
     }
 
@@ -155,12 +170,15 @@ impl PyFilter {
         initial_pose: Option<(f64, f64, f64)>,
     ) -> PyResult<Self> {
         let config = config_from_dict(config)?;
-        let (amin, ainc, count, rmin, rmax, ox, oy, ot) = laser;
-        let geometry = LaserGeometry::new(amin, ainc, count, rmin, rmax, Pose2::new(ox, oy, ot))
-            .map_err(to_py)?;
-        let initial = initial_pose.map(|(x, y, t)| Pose2::new(x, y, t));
-        let inner = SlamFilter::new(config, geometry, initial).map_err(to_py)?;
-        Ok(Self { inner })
+        guarded(|| {
+            let (amin, ainc, count, rmin, rmax, ox, oy, ot) = laser;
+            let offset = Pose2::new(ox, oy, ot);
+            let geometry =
+                LaserGeometry::new(amin, ainc, count, rmin, rmax, offset).map_err(to_py)?;
+            let initial = initial_pose.map(|(x, y, t)| Pose2::new(x, y, t));
+            let inner = SlamFilter::new(config, geometry, initial).map_err(to_py)?;
+            Ok(Self { inner })
+        })
     }
 
     /// Processes one scan (float64 ranges, metres) at odometry pose `odom` and time `stamp`
@@ -206,7 +224,7 @@ impl PyFilter {
             y: odom.1,
             theta: odom.2,
         };
-        self.inner.validate_step(&ranges, &o, stamp).map_err(to_py)
+        guarded(|| self.inner.validate_step(&ranges, &o, stamp).map_err(to_py))
     }
 
     /// (n, 4) array: stamp s, x m, y m, theta rad of the best particle (or `particle`) for
@@ -237,69 +255,56 @@ impl PyFilter {
                 )))
             }
         };
-        let traj = self.inner.trajectory_of(i, between);
-        let mut flat = Vec::with_capacity(traj.len() * 4);
-        for (s, p) in &traj {
-            flat.extend_from_slice(&[*s, p.x, p.y, p.theta]);
-        }
-        let arr = Array2::from_shape_vec((traj.len(), 4), flat).expect("shape");
+        let arr = guarded(|| {
+            let traj = self.inner.trajectory_of(i, between);
+            let mut flat = Vec::with_capacity(traj.len() * 4);
+            for (s, p) in &traj {
+                flat.extend_from_slice(&[*s, p.x, p.y, p.theta]);
+            }
+            Ok(Array2::from_shape_vec((traj.len(), 4), flat).expect("shape"))
+        })?;
         Ok(arr.into_pyarray(py))
     }
 
     /// Best particle's map: (ros int8 (h, w), probabilities float32 (h, w), resolution m,
     /// origin_x m, origin_y m), row 0 at the lowest y. Empty arrays before the first scan.
-    fn map<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (
-        Bound<'py, PyArray2<i8>>,
-        Bound<'py, PyArray2<f32>>,
-        f64,
-        f64,
-        f64,
-    ) {
-        let grid = self.inner.best_grid();
-        let res = grid.resolution();
-        let thr = self.inner.config().occ_threshold as f32;
-        match grid.visited_bounds() {
-            None => (
-                Array2::<i8>::zeros((0, 0)).into_pyarray(py),
-                Array2::<f32>::zeros((0, 0)).into_pyarray(py),
-                res,
-                0.0,
-                0.0,
-            ),
-            Some(rect) => {
-                let shape = (rect.height(), rect.width());
-                let ros = Array2::from_shape_vec(shape, grid.ros_values(rect, thr)).expect("shape");
-                let prob = Array2::from_shape_vec(shape, grid.probabilities(rect)).expect("shape");
-                (
-                    ros.into_pyarray(py),
-                    prob.into_pyarray(py),
-                    res,
-                    rect.min_x as f64 * res,
-                    rect.min_y as f64 * res,
-                )
-            }
-        }
+    fn map<'py>(&self, py: Python<'py>) -> PyResult<MapArrays<'py>> {
+        let (ros, prob, res, x0, y0) = guarded(|| {
+            let grid = self.inner.best_grid();
+            let res = grid.resolution();
+            let thr = self.inner.config().occ_threshold as f32;
+            Ok(match grid.visited_bounds() {
+                None => (Array2::zeros((0, 0)), Array2::zeros((0, 0)), res, 0.0, 0.0),
+                Some(rect) => {
+                    let shape = (rect.height(), rect.width());
+                    let ros = Array2::from_shape_vec(shape, grid.ros_values(rect, thr));
+                    let prob = Array2::from_shape_vec(shape, grid.probabilities(rect));
+                    (
+                        ros.expect("shape"),
+                        prob.expect("shape"),
+                        res,
+                        rect.min_x as f64 * res,
+                        rect.min_y as f64 * res,
+                    )
+                }
+            })
+        })?;
+        Ok((ros.into_pyarray(py), prob.into_pyarray(py), res, x0, y0))
     }
 
     /// (poses (n, 3) at the last step, normalised weights (n,)).
-    fn particles<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>) {
-        let n = self.inner.particles().len();
-        let mut flat = Vec::with_capacity(n * 3);
-        for i in 0..n {
-            let p = self.inner.particle_pose_now(i);
-            flat.extend_from_slice(&[p.x, p.y, p.theta]);
-        }
-        let poses = Array2::from_shape_vec((n, 3), flat).expect("shape");
-        (
-            poses.into_pyarray(py),
-            PyArray1::from_vec(py, self.inner.weights()),
-        )
+    fn particles<'py>(&self, py: Python<'py>) -> PyResult<ParticleArrays<'py>> {
+        let (poses, weights) = guarded(|| {
+            let n = self.inner.particles().len();
+            let mut flat = Vec::with_capacity(n * 3);
+            for i in 0..n {
+                let p = self.inner.particle_pose_now(i);
+                flat.extend_from_slice(&[p.x, p.y, p.theta]);
+            }
+            let poses = Array2::from_shape_vec((n, 3), flat).expect("shape");
+            Ok((poses, self.inner.weights()))
+        })?;
+        Ok((poses.into_pyarray(py), PyArray1::from_vec(py, weights)))
     }
 
     /// Diagnostics of the last step as a dict.

@@ -17,6 +17,8 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     limits.set_item("threads", crate::config::MAX_THREADS)?;
     limits.set_item("iterations", crate::config::MAX_ITERATIONS)?;
     limits.set_item("kernel_size", crate::config::MAX_KERNEL_SIZE)?;
+    limits.set_item("scan_latency", crate::config::MAX_SCAN_LATENCY_S)?;
+    limits.set_item("beams", crate::laser::MAX_BEAMS)?;
     m.add("LIMITS", limits)?;
     m.add_class::<filter::PyFilter>()?;
     sim::register(m)?;
