@@ -51,11 +51,8 @@ fn bench(c: &mut Criterion) {
             linear_update: 0.2,
             ..SlamConfig::default()
         };
-        // A filter that has mapped the first 40 scans; each iteration processes the next 20.
-        let mut warm = SlamFilter::new(config.clone(), laser(), None).unwrap();
-        for (i, (r, o)) in frames[..40].iter().enumerate() {
-            warm.step(r, *o, i as f64).unwrap();
-        }
+        // Each iteration takes a filter that has mapped the first 40 scans (built fresh, not
+        // timed) and processes the next 20.
         group.bench_function(name, |b| {
             b.iter_batched(
                 || {
@@ -74,7 +71,6 @@ fn bench(c: &mut Criterion) {
                 BatchSize::PerIteration,
             )
         });
-        drop(warm);
     }
     group.finish();
 }

@@ -16,6 +16,7 @@ pub enum Method {
 }
 
 impl Method {
+    /// The method named `rbpf`, `gmapping` or `fusion`; `None` for any other name.
     pub fn parse(name: &str) -> Option<Self> {
         match name {
             "rbpf" => Some(Self::Rbpf),

@@ -3,6 +3,7 @@
 use std::fmt;
 
 #[derive(Clone, Debug, PartialEq)]
+/// Why the core refused a configuration or a step (Python gets a `ValueError`).
 pub enum SlamError {
     /// An invalid configuration or laser description (`ValueError` in Python).
     Config(String),
@@ -11,9 +12,11 @@ pub enum SlamError {
 }
 
 impl SlamError {
+    /// A configuration or laser geometry that cannot be used.
     pub fn config(msg: impl Into<String>) -> Self {
         SlamError::Config(msg.into())
     }
+    /// A step's input (ranges, odometry, stamp) that cannot be used.
     pub fn input(msg: impl Into<String>) -> Self {
         SlamError::Input(msg.into())
     }

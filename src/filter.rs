@@ -35,7 +35,9 @@ pub struct Particle {
     pub log_weight: f64,
     /// Sum of all weight increments along the particle's ancestry; picks the best particle.
     pub path_log_weight: f64,
+    /// The particle's own map (tiles shared with its relatives until written).
     pub grid: OccupancyGrid,
+    /// The particle's processed poses, shared with its ancestors.
     pub path: ParticlePath,
 }
 
@@ -247,18 +249,22 @@ impl SlamFilter {
         })
     }
 
+    /// The configuration the filter was made with.
     pub fn config(&self) -> &SlamConfig {
         &self.config
     }
 
+    /// The laser geometry the filter was made with.
     pub fn laser(&self) -> &LaserGeometry {
         &self.laser
     }
 
+    /// The particles, in slot order.
     pub fn particles(&self) -> &[Particle] {
         &self.particles
     }
 
+    /// What the last step did.
     pub fn diagnostics(&self) -> &StepDiagnostics {
         &self.diagnostics
     }

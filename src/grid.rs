@@ -50,6 +50,7 @@ impl Cell {
 }
 
 #[derive(Clone)]
+/// A square block of cells, shared copy-on-write between particles' grids.
 pub struct Tile {
     cells: [Cell; TILE_CELLS],
 }
@@ -95,16 +96,22 @@ fn local_index(ix: i32, iy: i32) -> usize {
 /// Inclusive rectangle of cells.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct CellRect {
+    /// Lowest cell column.
     pub min_x: i32,
+    /// Lowest cell row.
     pub min_y: i32,
+    /// Highest cell column (included).
     pub max_x: i32,
+    /// Highest cell row (included).
     pub max_y: i32,
 }
 
 impl CellRect {
+    /// Cells along x.
     pub fn width(&self) -> usize {
         (self.max_x - self.min_x + 1) as usize
     }
+    /// Cells along y.
     pub fn height(&self) -> usize {
         (self.max_y - self.min_y + 1) as usize
     }

@@ -138,6 +138,7 @@ impl PreparedScan {
         scan
     }
 
+    /// Returns within the usable range (the map's hits).
     pub fn hit_count(&self) -> usize {
         self.hit_points.len()
     }

@@ -2,11 +2,15 @@
 //! filter. The core owes nothing to Python; the `python` feature adds the pyo3 bindings.
 //!
 //! One concept per module: [`pose`] (planar poses, the one angle wrap), [`laser`] (beam
-//! geometry, prepared scans), [`latency`] (odometry at the scan's acquisition time), [`grid`] (copy-on-write tiled occupancy grid), [`likelihood`]
-//! (beam-endpoint model), [`scan_matcher`] (hill climbing), [`motion_model`] (odometry model),
-//! [`proposal`] (fused K-sample proposal and weight), [`resampling`], [`spread`] (how far apart the particles are), [`trajectory`]
-//! (shared particle paths), [`smoother`] (the output trajectory's least-squares smoothing), [`config`] and [`filter`] (the three filters); [`synthetic`] holds
+//! geometry, prepared scans), [`latency`] (odometry at the scan's acquisition time), [`grid`]
+//! (copy-on-write tiled occupancy grid), [`likelihood`] (beam-endpoint model),
+//! [`scan_matcher`] (hill climbing), [`motion_model`] (odometry model), [`proposal`] (fused
+//! K-sample proposal and weight), [`resampling`], [`spread`] (how far apart the particles
+//! are), [`trajectory`] (shared particle paths), [`smoother`] (the output trajectory's
+//! least-squares smoothing), [`config`] and [`filter`] (the three filters); [`synthetic`] holds
 //! the segment worlds the tests and benchmarks drive through.
+
+#![warn(missing_docs)]
 
 pub mod config;
 pub mod error;

@@ -33,7 +33,9 @@ pub struct BeamModelParams {
 /// Result of evaluating one pose.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BeamEvaluation {
+    /// Matcher score `s = Σ exp(−d²/σ_s)`.
     pub score: f64,
+    /// Log-likelihood `ℓ = Σ −min(d, d_max)²/σ_l`.
     pub log_likelihood: f64,
     /// Beams that found an occupied cell.
     pub matched: usize,
@@ -54,6 +56,7 @@ pub struct BeamModel {
 }
 
 impl BeamModel {
+    /// The model for a map of `resolution` metres per cell.
     pub fn new(params: BeamModelParams, resolution: f64) -> Self {
         // The farthest mean hit point a match can have: opposite corner of the window.
         let reach = (params.kernel as f64 + 1.0) * resolution;
@@ -74,6 +77,7 @@ impl BeamModel {
         }
     }
 
+    /// The model's parameters.
     pub fn params(&self) -> &BeamModelParams {
         &self.params
     }

@@ -20,8 +20,11 @@ pub fn wrap_angle(angle: f64) -> f64 {
 /// A pose in the plane: position in metres, heading `theta` in radians (kept wrapped).
 #[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub struct Pose2 {
+    /// Position x, metres.
     pub x: f64,
+    /// Position y, metres.
     pub y: f64,
+    /// Heading, radians in (−π, π].
     pub theta: f64,
 }
 
@@ -36,6 +39,7 @@ impl Pose2 {
         }
     }
 
+    /// The pose at the origin, heading 0.
     pub const IDENTITY: Pose2 = Pose2 {
         x: 0.0,
         y: 0.0,
@@ -95,6 +99,7 @@ impl Pose2 {
         (self.x - other.x).hypot(self.y - other.y)
     }
 
+    /// Whether x, y and theta are all finite.
     pub fn is_finite(&self) -> bool {
         self.x.is_finite() && self.y.is_finite() && self.theta.is_finite()
     }

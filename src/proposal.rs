@@ -14,6 +14,7 @@ use crate::rng::Rng;
 /// Offsets `(dx, dy, dθ)` of the K sample poses around x̂ (world axes, metres, radians).
 #[derive(Clone, Debug)]
 pub struct SampleGrid {
+    /// The offsets, θ varying fastest, then y, then x.
     pub offsets: Vec<[f64; 3]>,
 }
 
@@ -42,10 +43,12 @@ impl SampleGrid {
         Self { offsets }
     }
 
+    /// Number of sample poses K.
     pub fn len(&self) -> usize {
         self.offsets.len()
     }
 
+    /// Whether the grid has no pose (never, for a valid configuration).
     pub fn is_empty(&self) -> bool {
         self.offsets.is_empty()
     }

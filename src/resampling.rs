@@ -15,6 +15,7 @@ pub enum Resampler {
 }
 
 impl Resampler {
+    /// The resampler named `systematic`, `residual` or `multinomial`; `None` otherwise.
     pub fn parse(name: &str) -> Option<Self> {
         match name {
             "systematic" => Some(Self::Systematic),
@@ -24,6 +25,7 @@ impl Resampler {
         }
     }
 
+    /// The resampler's name, as `parse` reads it.
     pub fn name(&self) -> &'static str {
         match self {
             Self::Systematic => "systematic",

@@ -40,6 +40,7 @@ impl Rng {
     }
 
     #[inline]
+    /// The next 32 random bits.
     pub fn next_u32(&mut self) -> u32 {
         let old = self.state;
         self.state = old

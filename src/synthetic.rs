@@ -6,6 +6,7 @@ use crate::pose::Pose2;
 
 /// A world made of wall segments `[x0, y0, x1, y1]`, metres.
 pub struct Room {
+    /// The walls, each `[x0, y0, x1, y1]` in metres.
     pub segments: Vec<[f64; 4]>,
 }
 

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import ast
+import subprocess
+import sys
 from pathlib import Path
 
 import fusion_slam
@@ -45,3 +47,14 @@ def test_stub_matches_module():
 
 def test_package_is_typed():
     assert Path(fusion_slam.__file__).with_name("py.typed").exists()
+
+
+def test_stubtest_finds_no_difference():
+    # mypy's stubtest compares every signature, default and decorator with the compiled
+    # module (names alone, above, would miss a renamed parameter). mypy is in the test extra.
+    done = subprocess.run(
+        [sys.executable, "-m", "mypy.stubtest", "fusion_slam._core"],
+        capture_output=True,
+        text=True,
+    )
+    assert done.returncode == 0, done.stdout + done.stderr

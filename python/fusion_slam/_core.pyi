@@ -1,24 +1,27 @@
 """Type stub of the compiled module ``fusion_slam._core`` (Rust, pyo3)."""
 
-from typing import Any
+from typing import Any, final
 
 import numpy as np
 import numpy.typing as npt
+
+__all__ = ["__version__", "LIMITS", "Filter", "Simulator"]
 
 __version__: str
 LIMITS: dict[str, int | float]
 """The core's upper bounds: the config's particles, threads, iterations, kernel_size and
 scan_latency (s), and a laser's beams."""
 
+@final
 class Filter:
     """The particle filter behind :class:`fusion_slam.FusionSlam`."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         config: dict[str, Any],
         laser: tuple[float, float, int, float, float, float, float, float],
         initial_pose: tuple[float, float, float] | None = None,
-    ) -> None:
+    ) -> Filter:
         """config: SlamConfig fields; laser: (angle_min rad, angle_increment rad, count,
         range_min m, range_max m, offset_x m, offset_y m, offset_yaw rad)."""
     def __copy__(self) -> Filter:
@@ -53,11 +56,12 @@ class Filter:
 
 # --- simulator (sim.rs) ---
 
+@final
 class Simulator:
     """The simulator core behind :class:`fusion_slam.sim.Simulator` (Rust crate ``sim2d``)."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         world: str,
         robot: str = "burger",
         lidar: str = "lds01",
@@ -66,7 +70,7 @@ class Simulator:
         odom_noise: float | dict[str, float] | None = None,
         laser_offset: tuple[float, float, float] | None = None,
         controller: dict[str, float] | None = None,
-    ) -> None:
+    ) -> Simulator:
         """world: a built-in name or the JSON text of a world; range_noise: σ metres;
         odom_noise: a factor on the preset model or a dict of its terms; laser_offset:
         (x m, y m, yaw rad); controller: follower tuning. Raises ValueError / TypeError."""
