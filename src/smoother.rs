@@ -29,6 +29,10 @@ const MIN_MOTION: f64 = 1e-4;
 /// Gauss–Newton stops when no pose moves more than this (m or rad).
 const CONVERGED: f64 = 1e-9;
 const MAX_ITERATIONS: usize = 10;
+/// Halvings of a Gauss–Newton step tried before the iteration stops.
+const MAX_HALVINGS: usize = 30;
+/// A step may raise the cost by this fraction (rounding near the optimum) and still count.
+const COST_SLACK: f64 = 1e-9;
 
 /// The smoother's noise model; see the module documentation.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -71,22 +75,63 @@ pub fn smooth(
         1.0 / noise.pose_std_theta.powi(2),
     );
     let mut x = init.to_vec();
+    let mut current = cost(&x, processed, &edges, &prior);
+    if !current.is_finite() {
+        return x;
+    }
     for _ in 0..MAX_ITERATIONS {
         let Some(dx) = gauss_newton_step(&x, processed, &edges, &prior) else {
             break;
         };
-        let mut largest: f64 = 0.0;
-        for (p, d) in x.iter_mut().zip(&dx) {
-            p.x += d[0];
-            p.y += d[1];
-            p.theta = wrap_angle(p.theta + d[2]);
-            largest = largest.max(d.amax());
+        // Backtracking: the full step, or the largest halving of it that does not raise the
+        // cost, so ill-conditioned settings cannot make the iteration diverge.
+        let mut fraction = 1.0;
+        let mut accepted = None;
+        for _ in 0..MAX_HALVINGS {
+            let trial: Vec<Pose2> = x
+                .iter()
+                .zip(&dx)
+                .map(|(p, d)| Pose2 {
+                    x: p.x + fraction * d[0],
+                    y: p.y + fraction * d[1],
+                    theta: wrap_angle(p.theta + fraction * d[2]),
+                })
+                .collect();
+            let c = cost(&trial, processed, &edges, &prior);
+            if c.is_finite() && c <= current + COST_SLACK * current.max(1.0) {
+                accepted = Some((trial, c));
+                break;
+            }
+            fraction *= 0.5;
         }
+        let Some((trial, c)) = accepted else {
+            break;
+        };
+        let largest = dx.iter().map(|d| d.amax()).fold(0.0, f64::max) * fraction;
+        x = trial;
+        current = c;
         if largest < CONVERGED {
             break;
         }
     }
     x
+}
+
+/// The least-squares cost at `x`: the priors' and the odometry edges' weighted squared
+/// residuals.
+fn cost(x: &[Pose2], processed: &[Option<Pose2>], edges: &[Edge], prior: &Vector3<f64>) -> f64 {
+    let mut total = 0.0;
+    for (xi, p) in x.iter().zip(processed) {
+        if let Some(p) = p {
+            let e = Vector3::new(xi.x - p.x, xi.y - p.y, wrap_angle(xi.theta - p.theta));
+            total += prior.dot(&e.component_mul(&e));
+        }
+    }
+    for (i, edge) in edges.iter().enumerate() {
+        let (e, _, _) = edge_linearised(&x[i], &x[i + 1], &edge.z);
+        total += edge.info.dot(&e.component_mul(&e));
+    }
+    total
 }
 
 /// One odometry edge: the measured relative pose and its information (inverse variance) in
@@ -272,6 +317,53 @@ mod tests {
             out[1].y
         );
         assert_eq!(out[0], Pose2::IDENTITY, "the anchor moved");
+    }
+
+    #[test]
+    fn ill_conditioned_noise_never_raises_the_cost() {
+        // Odometry that drifts from the processed poses, smoothed with absurd noise values
+        // (odometry trusted 1e5 times more than the poses, or not at all): the iteration may
+        // stop early but must not diverge (it used to run off by 1e10 m and more).
+        let truth: Vec<Pose2> = (0..101)
+            .map(|i| {
+                let t = i as f64 * 0.1;
+                Pose2::new(t.sin() * 3.0, (1.0 - t.cos()) * 3.0, t)
+            })
+            .collect();
+        let odom: Vec<Pose2> = truth
+            .iter()
+            .map(|p| Pose2::new(1.05 * p.x, 1.05 * p.y, 1.1 * p.theta))
+            .collect();
+        let processed: Vec<Option<Pose2>> = truth
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (i % 5 == 0).then_some(*p))
+            .collect();
+        let stamps: Vec<f64> = (0..101).map(|i| i as f64).collect();
+        let init = crate::trajectory::fill_steps(
+            &processed,
+            &odom,
+            &stamps,
+            2.0,
+            crate::trajectory::Between::Interpolated,
+        );
+        for (xy, theta) in [(1e-7, 0.0175), (1e-30, 0.0175), (0.01, 100.0), (0.01, 1e20)] {
+            let n = SmootherNoise {
+                odom_std_xy: xy,
+                odom_std_theta: theta,
+                ..noise()
+            };
+            let out = smooth(&processed, &odom, &init, &n);
+            let far = out
+                .iter()
+                .zip(&init)
+                .map(|(a, b)| a.distance(b))
+                .fold(0.0, f64::max);
+            assert!(
+                far.is_finite() && far < 5.0,
+                "{xy} / {theta}: moved {far} m"
+            );
+        }
     }
 
     #[test]

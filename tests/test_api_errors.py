@@ -291,3 +291,45 @@ def test_beam_count_and_scan_latency_have_upper_bounds():
         LaserSpec(0.0, 1e-30, 2**62, 0.0, 10.0)
     with pytest.raises(ValueError, match="scan_latency must be <= 60"):
         SlamConfig(scan_latency=1e300)
+
+
+def test_ints_beyond_the_float_range_are_value_errors():
+    laser = LaserSpec(-0.5, 0.5, 3, 0.0, 10.0)
+    with pytest.raises(ValueError, match="too large for a float"):
+        SlamConfig(resolution=10**400)
+    with pytest.raises(ValueError, match="finite"):
+        LaserSpec(-0.5, 0.5, 3, 0.0, 10**400)
+    with pytest.raises(ValueError, match="finite"):
+        LaserSpec(-0.5, 0.5, 3, 0.0, 10.0, offset=(10**400, 0, 0))
+    with pytest.raises(ValueError, match="finite"):
+        FusionSlam(SlamConfig(particles=1), laser, initial_pose=(10**400, 0, 0))
+    slam = FusionSlam(SlamConfig(particles=1), laser)
+    with pytest.raises(ValueError, match="finite"):
+        slam.step(np.full(3, 2.0), (10**400, 0, 0), 0.0)
+    with pytest.raises(ValueError, match="finite"):
+        slam.step(np.full(3, 2.0), (0, 0, 0), 10**400)
+    assert slam.steps == 0
+
+
+@pytest.mark.parametrize(
+    ("params", "message"),
+    [
+        ({"srr": 1e200}, "too large to square"),
+        ({"srr": 10**400}, "too large for a float"),
+        ({"particles": math.inf}, "finite"),
+        ({"particles": math.nan}, "finite"),
+        ({"particles": 10**30}, "particles must be <="),
+        ({"particles": 2.5}, "whole number"),
+    ],
+)
+def test_from_gmapping_refuses_numbers_out_of_range(params, message):
+    with pytest.raises(ValueError, match=message):
+        SlamConfig.from_gmapping(params)
+
+
+def test_slam_config_accepts_numpy_numbers():
+    c = SlamConfig(particles=np.int64(5), resolution=np.float32(0.05), clear_no_return=np.True_)
+    assert (c.particles, c.clear_no_return) == (5, True)
+    assert type(c.particles) is int and type(c.resolution) is float
+    assert type(c.clear_no_return) is bool
+    assert c.resolution == pytest.approx(0.05)

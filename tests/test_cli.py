@@ -261,6 +261,18 @@ def test_results_are_printed_when_the_outputs_cannot_be_written(capsys, tmp_path
     assert "ATE RMSE" in stdout
 
 
+def test_the_config_files_seed_is_used_unless_seed_is_given(capsys, tmp_path):
+    config = tmp_path / "seeded.yaml"
+    config.write_text("seed: 7\nparticles: 2\n")
+    base = ["run", "sim:turtlebot3_world", "--duration", "2", "--config", str(config), "-q"]
+    code, _, err = _run(capsys, *base, "--no-figure", "--out", str(tmp_path / "a"))
+    assert code == 0, err
+    assert json.loads((tmp_path / "a" / "summary.json").read_text())["seed"] == 7
+    code, _, err = _run(capsys, *base, "--no-figure", "--seed", "3", "--out", str(tmp_path / "b"))
+    assert code == 0, err
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["seed"] == 3
+
+
 def test_run_sim_with_config_file(capsys, tmp_path):
     config = tmp_path / "gmapping.yaml"
     config.write_text("slam_gmapping:\n  particles: 3\n  linearUpdate: 0.2\n")
@@ -403,6 +415,10 @@ MISTAKES = [
     ["run", "{log}", "--scan-latency", "soon"],
     ["run", "{log}", "--set", "method=rbpf"],
     ["run", "{log}", "--scan-latency", "-0.1"],
+    ["run", "{log}", "--scan-latency", "61"],
+    ["run", "{log}", "--set", "alpha3=1e12"],
+    ["run", "{log}", "--set", "sample_range_xy=1e300"],
+    ["compare", "{log}", "--set", "motion_min_std_xy=1e300"],
     ["run", "{log}", "--relations", "{root}/missing.relations"],
     ["run", "{log}", "--relations", "{root}/notes.txt"],
     ["run", "{log}", "--relations", "{root}/other.relations"],

@@ -75,6 +75,12 @@ def test_load_round_trip(slam, tmp_path):
         ("image: m.pgm\nresolution: 0.05\nresolution: 0.1\norigin: [0, 0, 0]\n", "duplicate key"),
         ("image: [m.pgm\n", "not valid YAML"),
         ("- image\n- resolution\n", "must be a mapping"),
+        ("image: null\nresolution: 0.05\norigin: [0, 0, 0]\n", "'image' must name"),
+        ("image: .\nresolution: 0.05\norigin: [0, 0, 0]\n", "cannot read the map image"),
+        ("image: m.pgm\nresolution: 0.05\norigin: 5\n", "'origin' must be"),
+        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: abc\n", "'negate' must"),
+        ("image: m.pgm\nresolution: 1e400\norigin: [0, 0, 0]\n", "'resolution' must be finite"),
+        ("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\noccupied_thresh: [1]\n", "number"),
     ],
 )
 def test_load_refuses_a_bad_map_yaml(slam, tmp_path, text, message):
@@ -109,3 +115,22 @@ def test_numpy_number_types_are_accepted():
     assert g.resolution == pytest.approx(0.05) and isinstance(g.resolution, float)
     with pytest.raises(ValueError, match="resolution"):
         OccupancyGrid(np.zeros((2, 2), np.int8), True)
+
+
+@pytest.mark.parametrize(
+    ("pgm", "message"),
+    [
+        (b"", "truncated PGM header"),
+        (b"P5\n10 10", "truncated PGM header"),
+        (b"P5\n-2 -3 255\n", "width, height >= 1"),
+        (b"P5\n2 2 0\n\x00\x00\x00\x00", "maxval in 1..255"),
+        (b"P5\n2 x 255\n\x00\x00\x00\x00", "must be integers"),
+        (b"P5\n2 2 255\n\x00", "truncated PGM"),
+    ],
+)
+def test_load_refuses_a_bad_pgm(tmp_path, pgm, message):
+    # An empty or cut header used to loop forever.
+    (tmp_path / "m.yaml").write_text("image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n")
+    (tmp_path / "m.pgm").write_bytes(pgm)
+    with pytest.raises(ValueError, match=message):
+        OccupancyGrid.load(tmp_path / "m.yaml")

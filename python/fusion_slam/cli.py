@@ -190,7 +190,11 @@ def _add_filter_options(p: argparse.ArgumentParser, *, particles_default: int | 
         "given here override it",
     )
     p.add_argument(
-        "--seed", metavar="N", type=_whole_number(0), default=0, help="random seed (default 0)"
+        "--seed",
+        metavar="N",
+        type=_whole_number(0),
+        default=None,
+        help="random seed (default: the config file's, else 0)",
     )
     p.add_argument(
         "--threads",
@@ -244,7 +248,7 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
         "--sim-seed",
         metavar="N",
         type=_whole_number(0),
-        help="simulator seed (sim: inputs; default: --seed)",
+        help="simulator seed (sim: inputs; default: --seed, else 0)",
     )
     if bag_options:
         g.add_argument(
@@ -450,7 +454,7 @@ def _print_run(result: PipelineResult) -> None:
 
 
 def _open_input(spec: str, args: argparse.Namespace) -> Source:
-    sim_seed = args.seed if args.sim_seed is None else args.sim_seed
+    sim_seed = (args.seed or 0) if args.sim_seed is None else args.sim_seed
     return open_source(
         spec,
         sim_seed=sim_seed,

@@ -9,6 +9,8 @@ from collections.abc import Mapping
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any, Literal
 
+import numpy as np
+
 from fusion_slam import _core
 
 __all__ = ["SlamConfig", "GMAPPING_PARAMETERS", "GMAPPING_NO_EQUIVALENT"]
@@ -27,6 +29,14 @@ _INT_MAX: dict[str, int] = {
 }
 _METHODS = ("rbpf", "gmapping", "fusion")
 _RESAMPLERS = ("systematic", "residual", "multinomial")
+
+
+def _as_float(value: object, what: str) -> float:
+    """``float(value)``, with an int too large for a float as a ValueError."""
+    try:
+        return float(value)  # type: ignore[arg-type]
+    except OverflowError:
+        raise ValueError(f"{what} is too large for a float, got {value!r}") from None
 
 
 @dataclass(frozen=True)
@@ -161,11 +171,14 @@ class SlamConfig:
             value = getattr(self, f.name)
             expected = f.type if isinstance(f.type, str) else f.type.__name__
             if expected in ("bool",):
-                if not isinstance(value, bool):
+                if not isinstance(value, (bool, np.bool_)):
                     raise TypeError(f"SlamConfig.{f.name} must be a bool, got {value!r}")
+                object.__setattr__(self, f.name, bool(value))
             elif expected == "int":
-                if isinstance(value, bool) or not isinstance(value, int):
+                if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
                     raise TypeError(f"SlamConfig.{f.name} must be an int, got {value!r}")
+                value = int(value)
+                object.__setattr__(self, f.name, value)
                 least = 1 if f.name == "particles" else 0
                 if value < least:
                     raise ValueError(f"SlamConfig.{f.name} must be >= {least}, got {value}")
@@ -173,11 +186,14 @@ class SlamConfig:
                 if value > most:
                     raise ValueError(f"SlamConfig.{f.name} must be <= {most}, got {value}")
             elif expected == "float":
-                if isinstance(value, bool) or not isinstance(value, (int, float)):
+                if isinstance(value, (bool, np.bool_)) or not isinstance(
+                    value, (int, float, np.integer, np.floating)
+                ):
                     raise TypeError(f"SlamConfig.{f.name} must be a number, got {value!r}")
+                value = _as_float(value, f"SlamConfig.{f.name}")
                 if math.isnan(value) or (math.isinf(value) and f.name != "temporal_update"):
                     raise ValueError(f"SlamConfig.{f.name} must be finite, got {value}")
-                object.__setattr__(self, f.name, float(value))
+                object.__setattr__(self, f.name, value)
         if self.method not in _METHODS:
             raise ValueError(f"SlamConfig.method must be one of {_METHODS}, got {self.method!r}")
         if self.resampler not in _RESAMPLERS:
@@ -280,14 +296,23 @@ class SlamConfig:
                     f"{sorted(GMAPPING_PARAMETERS) + sorted(GMAPPING_NO_EQUIVALENT)}"
                 )
             target, squared = GMAPPING_PARAMETERS[name]
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
+            if isinstance(value, (bool, np.bool_)) or not isinstance(
+                value, (int, float, np.integer, np.floating)
+            ):
                 raise TypeError(f"slam_gmapping parameter {name} must be a number, got {value!r}")
+            number = _as_float(value, f"slam_gmapping parameter {name}")
+            if not math.isfinite(number):
+                raise ValueError(f"slam_gmapping parameter {name} must be finite, got {value}")
             if target in ("particles", "kernel_size", "iterations", "beam_skip"):
-                if float(value) != int(value):
+                if number != int(number):
                     raise ValueError(
-                        f"slam_gmapping parameter {name} must be an integer, got {value}"
+                        f"slam_gmapping parameter {name} must be a whole number, got {value}"
                     )
                 value = int(value)
+            elif squared and abs(number) > 1e150:  # its square would overflow
+                raise ValueError(
+                    f"slam_gmapping parameter {name} is too large to square, got {value}"
+                )
             if squared and not value >= 0:  # squaring would hide the sign
                 raise ValueError(
                     f"slam_gmapping parameter {name} is a standard deviation and must be >= 0, "

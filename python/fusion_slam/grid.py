@@ -154,16 +154,36 @@ class OccupancyGrid:
         for key in ("image", "resolution", "origin"):
             if key not in meta:
                 raise ValueError(f"{yaml_path}: map YAML lacks {key!r}")
+        if not isinstance(meta["image"], str) or not meta["image"]:
+            raise ValueError(f"{yaml_path}: 'image' must name the PGM file, got {meta['image']!r}")
+
+        def number(key: str, default: float | None = None) -> float:
+            value = meta.get(key, default)
+            try:
+                out = float(value)  # type: ignore[arg-type]
+            except (TypeError, ValueError, OverflowError):
+                raise ValueError(f"{yaml_path}: {key!r} must be a number, got {value!r}") from None
+            if not math.isfinite(out):
+                raise ValueError(f"{yaml_path}: {key!r} must be finite, got {value!r}")
+            return out
+
+        origin_value = meta["origin"]
+        if not isinstance(origin_value, list) or len(origin_value) != 3:
+            raise ValueError(
+                f"{yaml_path}: 'origin' must be [x m, y m, yaw rad], got {origin_value!r}"
+            )
+        meta["origin_x"], meta["origin_y"], meta["origin_yaw"] = origin_value
+        origin = (number("origin_x"), number("origin_y"), number("origin_yaw"))
+        resolution = number("resolution")
+        negate = number("negate", 0)
+        occ_t = number("occupied_thresh", 0.65)
+        free_t = number("free_thresh", 0.196)
         img = _read_pgm(yaml_path.parent / meta["image"])
-        negate = int(meta.get("negate", 0))
-        occ_t = float(meta.get("occupied_thresh", 0.65))
-        free_t = float(meta.get("free_thresh", 0.196))
         p = img.astype(np.float64) / 255.0 if negate else (255.0 - img) / 255.0
         data = np.full(img.shape, -1, dtype=np.int8)
         data[p > occ_t] = 100
         data[p < free_t] = 0
-        origin = tuple(float(v) for v in meta["origin"])
-        return cls(data[::-1].copy(), float(meta["resolution"]), origin)  # type: ignore[arg-type]
+        return cls(data[::-1].copy(), resolution, origin)
 
     def __repr__(self) -> str:
         return (
@@ -173,26 +193,39 @@ class OccupancyGrid:
 
 
 def _read_pgm(path: Path) -> np.ndarray:
-    raw = path.read_bytes()
+    try:
+        raw = path.read_bytes()
+    except (IsADirectoryError, PermissionError) as exc:
+        raise ValueError(f"cannot read the map image {path}: {exc.strerror or exc}") from None
     tokens: list[bytes] = []
     i = 0
     while len(tokens) < 4:
         while raw[i : i + 1].isspace():
             i += 1
+        if i >= len(raw):
+            raise ValueError(f"{path}: truncated PGM header ({len(raw)} bytes)")
         if raw[i : i + 1] == b"#":
             while raw[i : i + 1] not in (b"\n", b""):
                 i += 1
             continue
         j = i
-        while not raw[j : j + 1].isspace():
+        while j < len(raw) and not raw[j : j + 1].isspace():
             j += 1
         tokens.append(raw[i:j])
         i = j
     if tokens[0] != b"P5":
         raise ValueError(f"{path}: not a binary PGM (P5)")
-    w, h, maxval = (int(t) for t in tokens[1:])
-    if maxval > 255:
-        raise ValueError(f"{path}: 16-bit PGM is not supported")
+    try:
+        w, h, maxval = (int(t) for t in tokens[1:])
+    except ValueError:
+        raise ValueError(
+            f"{path}: the PGM header's width, height and maxval must be integers"
+        ) from None
+    if w < 1 or h < 1 or not 1 <= maxval <= 255:
+        raise ValueError(
+            f"{path}: need width, height >= 1 and an 8-bit maxval in 1..255, got {w} x {h}, "
+            f"maxval {maxval}"
+        )
     pixels = np.frombuffer(raw[i + 1 : i + 1 + w * h], dtype=np.uint8)
     if pixels.size != w * h:
         raise ValueError(f"{path}: truncated PGM")

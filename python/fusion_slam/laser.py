@@ -43,7 +43,10 @@ class LaserSpec:
                 value, (int, float, np.floating, np.integer)
             ):
                 raise TypeError(f"LaserSpec.{name} must be a number, got {type(value).__name__}")
-            v = float(value)
+            try:
+                v = float(value)
+            except OverflowError:  # an int beyond the float range
+                v = math.inf
             if not math.isfinite(v):
                 raise ValueError(f"LaserSpec.{name} must be finite, got {v}")
             return v

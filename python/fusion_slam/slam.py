@@ -81,7 +81,10 @@ def _as_pose(value: object, name: str) -> tuple[float, float, float]:
     for i, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
             raise TypeError(f"{name}[{i}] must be a number, got {v!r}")
-        f = float(v)
+        try:
+            f = float(v)
+        except OverflowError:  # an int beyond the float range
+            f = math.inf
         if not math.isfinite(f):
             raise ValueError(f"{name} must be finite, got {tuple(value)}")
         out.append(f)
@@ -211,7 +214,10 @@ class FusionSlam:
                 stamp, (int, float, np.integer, np.floating)
             ):
                 raise TypeError(f"stamp must be a number of seconds, got {stamp!r}")
-            t = float(stamp)
+            try:
+                t = float(stamp)
+            except OverflowError:  # an int beyond the float range
+                t = math.inf
             if not math.isfinite(t):
                 raise ValueError(f"stamp must be finite, got {t}")
         if self._last_stamp is not None and t < self._last_stamp:

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from fusion_slam import _core
 from fusion_slam.config import SlamConfig
 from fusion_slam.eval import MapAccuracy, Relations, read_relations
 from fusion_slam.grid import OccupancyGrid
@@ -143,8 +144,11 @@ def resolve_scan_latency(
     """
     if not isinstance(scan_latency, str):
         value = float(scan_latency)
-        if not (np.isfinite(value) and value >= 0.0):
-            raise InputError(f"scan latency must be a number of seconds >= 0, got {value}")
+        most = float(_core.LIMITS["scan_latency"])
+        if not (np.isfinite(value) and 0.0 <= value <= most):
+            raise InputError(
+                f"scan latency must be a number of seconds in [0, {most:g}], got {value}"
+            )
         if value > _LIKELY_LATENCY_S:
             warnings.warn(
                 f"a scan latency of {value:g} s is far above a laser's usual 0-0.2 s; the "
@@ -164,7 +168,10 @@ def resolve_scan_latency(
     key = tuple(sorted(settings.to_dict().items()))
     estimate = source.latency_estimates.get(key)
     if estimate is None:
-        estimate = estimate_scan_latency(source.scans, source.laser, config=config)
+        try:
+            estimate = estimate_scan_latency(source.scans, source.laser, config=config)
+        except ValueError as exc:
+            raise InputError(f"{source.name}: estimating the scan latency: {exc}") from None
         source.latency_estimates[key] = estimate
     return estimate.seconds, estimate
 
@@ -184,7 +191,10 @@ def run_filter(
     from tqdm import tqdm
 
     initial = tuple(source.truth[0]) if source.truth is not None else None
-    slam = FusionSlam(config, source.laser, initial_pose=initial)
+    try:
+        slam = FusionSlam(config, source.laser, initial_pose=initial)
+    except ValueError as exc:
+        raise InputError(f"{source.name}: {exc}") from None
     stamps = monotone_stamps(source.stamps)
     log = DiagnosticsLog()
     bar = tqdm(
@@ -198,7 +208,10 @@ def run_filter(
     start = time.perf_counter()
     with bar:
         for i, (scan, stamp) in enumerate(zip(source.scans, stamps, strict=True)):
-            slam.step(scan.ranges, scan.odom, float(stamp))
+            try:
+                slam.step(scan.ranges, scan.odom, float(stamp))
+            except ValueError as exc:
+                raise InputError(f"{source.name}: scan {i} (stamp {stamp:.3f} s): {exc}") from None
             log.append(slam.diagnostics())
             if progress and i % 50 == 49:
                 bar.set_postfix(processed=slam.processed_scans, refresh=False)
@@ -246,7 +259,7 @@ def run_pipeline(
         align: SE(2)-align the estimate to the truth before the ATE.
         duration: simulated seconds (``sim:`` only; ``None`` = the whole route).
         route: simulator route, ``explore`` or (x, y) waypoints (``sim:`` only).
-        sim_seed: the simulator's seed (``None`` = ``seed``).
+        sim_seed: the simulator's seed (``None`` = ``seed``, else 0).
         scan_topic, odom_topic: a bag's LaserScan and Odometry topics (``None``: the only one).
         base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only one).
         carmen_odometry: a CARMEN log's scan odometry: ``auto``, ``interpolate`` or
@@ -274,7 +287,7 @@ def run_pipeline(
     if isinstance(source, str):
         source = open_source(
             source,
-            sim_seed=seed if sim_seed is None else sim_seed,
+            sim_seed=(seed or 0) if sim_seed is None else sim_seed,
             duration=duration,
             route=route,
             scan_topic=scan_topic,
@@ -292,7 +305,10 @@ def run_pipeline(
         scan_latency,
         config_gives_it=file_sets(config_file, "scan_latency"),
     )
-    config = config.replace(scan_latency=latency)
+    try:
+        config = config.replace(scan_latency=latency)
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
     slam, log, wall = run_filter(source, config, progress=progress, label=label)
     poses = np.ascontiguousarray(slam.trajectory()[:, 1:4])
     start = source.truth[0] if source.truth is not None else source.scan_odometry[0]
