@@ -207,6 +207,28 @@ def test_compressed_detected_by_magic(tmp_path: Path, compress: str) -> None:
     assert len(log.scans) == 1 and log.odometry.tolist() == [[5.0, 1.0, 2.0, 3.0]]
 
 
+@pytest.mark.parametrize("compress", [None, "bz2", "gz"])
+def test_a_log_read_from_a_pipe_is_read_whole(compress: str | None) -> None:
+    # The compression sniff used to open the file a second time: on a pipe (`cat log |
+    # fusion-slam run /dev/stdin`) that lost the first bytes, and the first scans, silently.
+    import subprocess
+    import sys
+
+    text = "".join(flaser_line([1.0] * 180, (0.1 * i, 0, 0), 5.0 + i) for i in range(50))
+    data = {
+        None: text.encode(),
+        "bz2": bz2.compress(text.encode()),
+        "gz": gzip.compress(text.encode()),
+    }
+    code = (
+        "from fusion_slam.io.carmen import read_carmen; print(len(read_carmen('/dev/stdin').scans))"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], input=data[compress], capture_output=True, check=True
+    )
+    assert done.stdout.decode().strip() == "50"
+
+
 @pytest.mark.parametrize(
     ("line", "message"),
     [

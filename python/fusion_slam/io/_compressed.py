@@ -55,11 +55,33 @@ def open_text(path: str | os.PathLike[str]) -> TextIO:
     Raises:
         FileNotFoundError: ``path`` does not exist.
     """
-    compression = compression_of(path)
-    if compression == "gzip":
-        stream = cast(IO[bytes], gzip.open(path, "rb"))
-    elif compression == "bzip2":
-        stream = cast(IO[bytes], bz2.open(path, "rb"))
-    else:
-        stream = open(path, "rb")  # closed with the TextIOWrapper
-    return io.TextIOWrapper(stream, encoding="utf-8", errors="replace", newline=None)
+    # One open, peeked: a pipe (`/dev/stdin`, `<(...)`) cannot be opened twice.
+    raw = open(path, "rb")  # noqa: SIM115 (closed by the returned wrapper)
+    try:
+        magic = raw.peek(3)[:3]
+        stream: IO[bytes]
+        if magic.startswith(_GZIP_MAGIC):
+            stream = cast(IO[bytes], gzip.GzipFile(fileobj=raw, mode="rb"))
+        elif magic.startswith(_BZIP2_MAGIC):
+            stream = cast(IO[bytes], bz2.BZ2File(raw, mode="rb"))
+        else:
+            stream = raw
+        return _Text(stream, raw)
+    except BaseException:
+        raw.close()
+        raise
+
+
+class _Text(io.TextIOWrapper):
+    """Text over a possibly decompressing stream; closing it also closes the file below
+    (``GzipFile`` and ``BZ2File`` leave a file object they were given open)."""
+
+    def __init__(self, stream: IO[bytes], raw: IO[bytes]) -> None:
+        super().__init__(stream, encoding="utf-8", errors="replace", newline=None)  # type: ignore[arg-type]
+        self._raw = raw
+
+    def close(self) -> None:
+        try:
+            super().close()
+        finally:
+            self._raw.close()
