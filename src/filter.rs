@@ -384,13 +384,20 @@ impl SlamFilter {
             let reach = longest + laser.offset.x.hypot(laser.offset.y) + margin;
             tiles_after_scan(grid, &pose, reach).ok_or_else(|| {
                 SlamError::input(format!(
-                    "this step would put the robot at ({}, {}) m, beyond the map's reach of \
-                     ±{:.0} m from its origin (the odometry moved {} m since the last step): \
-                     check the odometry for a jump",
+                    "this step would put the robot at ({}, {}) m with readings up to {} m \
+                     (laser offset {} m), beyond the map's reach of ±{:.0} m from its origin \
+                     (the odometry moved {} m since the last step): {}",
                     metres(pose.x),
                     metres(pose.y),
+                    metres(longest),
+                    metres(laser.offset.x.hypot(laser.offset.y)),
                     MAX_CELL_INDEX * grid.resolution(),
                     metres(jump),
+                    if jump > 1.0 {
+                        "check the odometry for a jump"
+                    } else {
+                        "check the initial pose, the laser offset and the ranges"
+                    },
                 ))
             })
         };

@@ -333,3 +333,9 @@ def test_slam_config_accepts_numpy_numbers():
     assert type(c.particles) is int and type(c.resolution) is float
     assert type(c.clear_no_return) is bool
     assert c.resolution == pytest.approx(0.05)
+
+
+def test_a_far_initial_pose_is_not_blamed_on_the_odometry():
+    slam = FusionSlam(SlamConfig(particles=1), LASER, initial_pose=(1e9, 0.0, 0.0))
+    with pytest.raises(ValueError, match="check the initial pose, the laser offset"):
+        slam.step(np.full(360, 2.0), (0.0, 0.0, 0.0), 0.0)

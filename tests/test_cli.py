@@ -273,6 +273,21 @@ def test_the_config_files_seed_is_used_unless_seed_is_given(capsys, tmp_path):
     assert json.loads((tmp_path / "b" / "summary.json").read_text())["seed"] == 3
 
 
+def test_files_of_an_earlier_run_that_this_run_does_not_write_are_removed(capsys, tmp_path):
+    out = tmp_path / "out"
+    argv = ["run", "sim:turtlebot3_world", "--duration", "2", "--particles", "2", "-q"]
+    assert _run(capsys, *argv, "--out", str(out))[0] == 0
+    assert (out / "map.png").exists()
+    (out / "notes.txt").write_text("mine")  # not ours: never touched
+    code, _, err = _run(capsys, *argv, "--out", str(out), "--no-figure")
+    assert code == 0, err
+    assert not (out / "map.png").exists(), "an earlier run's figure would pass for this one's"
+    assert (out / "notes.txt").read_text() == "mine"
+    assert "removed map.png" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert sorted(p.name for p in out.iterdir() if p.name != "notes.txt") == summary["files"]
+
+
 def test_run_sim_with_config_file(capsys, tmp_path):
     config = tmp_path / "gmapping.yaml"
     config.write_text("slam_gmapping:\n  particles: 3\n  linearUpdate: 0.2\n")
@@ -394,6 +409,9 @@ def mistakes(tmp_path_factory):
     (root / "unknown.yaml").write_text("warp_drive: 9\n")
     (root / "twice.yaml").write_text("particles: 20\nparticles: 40\n")
     (root / "notes.txt").write_text("hello world\n")
+    (root / "dangling").symlink_to(root / "nowhere")
+    (root / "cmp").mkdir()
+    (root / "cmp" / "fusion").write_text("a file where compare wants a directory\n")
     other = root / "other.relations"
     other.write_text("1.0 2.0 0.1 0 0 0 0 0.01\n")
     (root / "readme.tum").write_text("# A title\nSome prose, not poses.\n")
@@ -426,6 +444,8 @@ MISTAKES = [
     ["run", "sim:office_loop", "--route", "nosuch"],
     ["run", "{log}", "--out", "{root}/notes.txt"],
     ["run", "{log}", "--out", "{root}/notes.txt/maps"],
+    ["run", "{log}", "--out", "{root}/dangling"],
+    ["compare", "{log}", "--methods", "rbpf,fusion", "--out", "{root}/cmp"],
     ["run"],
     ["explode"],
     [],

@@ -64,3 +64,13 @@ def test_bad_lines(tmp_path: Path, text: str, message: str) -> None:
 def test_write_checks_shapes(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="poses must have shape"):
         write_tum(tmp_path / "x.tum", [1.0, 2.0], np.zeros((3, 3)))
+
+
+def test_huge_quaternion_components_do_not_overflow(tmp_path: Path) -> None:
+    # qz = qw (a quarter turn) written with 1e300-sized components: the norm must not
+    # overflow to inf and the yaw to 0.
+    path = tmp_path / "big.tum"
+    path.write_text("0 0 0 0 0 0 1e300 1e300\n1 0 0 0 0 0 -3e307 -3e307\n")
+    with np.errstate(all="raise"):
+        _, poses = read_tum(path)
+    np.testing.assert_allclose(poses[:, 2], [math.pi / 2, math.pi / 2], atol=1e-12)

@@ -472,6 +472,8 @@ def _check_out_dir(out: Path) -> None:
     one whose nearest existing directory cannot be written to (nothing is created here)."""
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {out} is a file; give a directory (it is created if missing)")
+    if out.is_symlink() and not out.exists():
+        raise InputError(f"--out {out} is a symbolic link to nothing (or a loop)")
     existing = out.absolute()
     while not existing.exists():
         existing = existing.parent
@@ -553,6 +555,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_compare(args: argparse.Namespace) -> int:
     _check_out_dir(Path(args.out))
+    for method in args.methods:  # each method's outputs go to OUT/METHOD
+        _check_out_dir(Path(args.out) / method)
     from fusion_slam.pipeline.compare import comparison_rows, write_comparison
 
     note = _Notes(not _progress_wanted(args))

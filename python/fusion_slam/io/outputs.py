@@ -137,6 +137,28 @@ OUTPUT_ROLES = (
 )
 """The files :func:`write_outputs` can write, by role (``map`` and ``map_yaml`` go together)."""
 
+OUTPUT_FILE_NAMES = (
+    "trajectory.tum",
+    "odometry.tum",
+    "truth.tum",
+    "corrected.clf",
+    "map.pgm",
+    "map.yaml",
+    "map.png",
+    "diagnostics.csv",
+    "summary.json",
+)
+"""The names of those files."""
+
+
+def _files_of_earlier_run(summary: Path) -> set[str]:
+    """The file names an earlier run's ``summary.json`` lists (none if it cannot be read)."""
+    try:
+        files = json.loads(summary.read_text()).get("files", [])
+    except (OSError, ValueError, AttributeError):
+        return set()
+    return {f for f in files if isinstance(f, str)} if isinstance(files, list) else set()
+
 
 def write_outputs(
     result: PipelineResult,
@@ -165,6 +187,7 @@ def write_outputs(
         raise ValueError(f"unknown output roles {sorted(unknown)}; known: {OUTPUT_ROLES}")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    earlier = _files_of_earlier_run(out / "summary.json")
     written: dict[str, Path] = {}
     stamps = result.stamps
     truth = result.source.truth
@@ -215,4 +238,21 @@ def write_outputs(
         summary = summary_dict(result)
         summary["files"] = sorted([p.name for p in written.values()] + ["summary.json"])
         written["summary"] = write_summary(out / "summary.json", summary)
+    # A file an earlier run into this directory wrote (its summary.json lists it) that this
+    # run did not (a map.png after --no-figure, a truth.tum after a run without ground truth)
+    # would be read as this run's. Files the earlier summary does not list are not touched.
+    stale = sorted(
+        name
+        for name in earlier & set(OUTPUT_FILE_NAMES)
+        if (out / name).is_file() and out / name not in written.values()
+    )
+    for name in stale:
+        (out / name).unlink()
+    if stale:
+        warnings.warn(
+            f"removed {', '.join(stale)} in {out}, left by an earlier run (this run writes "
+            "no such file)",
+            UserWarning,
+            stacklevel=2,
+        )
     return written

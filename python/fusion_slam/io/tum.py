@@ -66,7 +66,9 @@ def read_tum(
         stamps.append(values[0])
         rows.append(values[1:])
     data = np.array(rows, dtype=np.float64).reshape(-1, 7)
-    q = data[:, 3:7] / np.linalg.norm(data[:, 3:7], axis=1, keepdims=True)
+    # Scaled by the largest component first, so 1e300-sized components do not overflow.
+    q = data[:, 3:7] / np.abs(data[:, 3:7]).max(axis=1, keepdims=True)
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
     qx, qy, qz, qw = q.T
     if max_out_of_plane is not None and data.shape[0]:
         # z component of the rotated z axis is cos(tilt).
