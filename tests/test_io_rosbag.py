@@ -213,6 +213,23 @@ def test_topic_selection(tmp_path: Path) -> None:
         read_bag(path, scan_topic="/scan", odometry="tf")
 
 
+def test_eval_with_a_bags_odometry_warns_of_no_option_the_user_did_not_give(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fusion_slam.cli import main
+    from fusion_slam.io.tum import write_tum
+
+    bag = tmp_path / "run"
+    write_bag(bag, ros1=False, use_tf=False)
+    stamps = np.array([100.05 + 0.2 * k for k in range(10)])
+    write_tum(tmp_path / "t.tum", stamps, np.array([odom_pose(t) for t in stamps]))
+    (tmp_path / "r.relations").write_text("100.05 100.45 0.2 0 0 0 0 0.08\n")
+    argv = ["eval", str(tmp_path / "t.tum"), "--relations", str(tmp_path / "r.relations")]
+    assert main([*argv, "--odometry", str(bag)]) == 0
+    err = capsys.readouterr().err
+    assert "carmen_odometry" not in err, err
+
+
 def test_cli_base_frame_picks_the_robot_among_two_children_of_odom(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -53,7 +53,8 @@ class Diagnostics:
     resampled: bool
     """Whether the particles were resampled."""
     match_score: float
-    """Scan matcher score of the best particle (0 for rbpf)."""
+    """Scan matcher score of the best particle; for ``rbpf``, which does not match, the same
+    score at its motion-model pose."""
     matched_fraction: float
     """Fraction of the best particle's likelihood beams that matched the map."""
     failed_matches: int
