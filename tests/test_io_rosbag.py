@@ -106,6 +106,7 @@ def write_bag(
     mount_on_tf: bool = False,
     second_child: bool = False,
     mcap: bool = False,
+    scan_shift: float = 0.0,
 ) -> None:
     m = Messages(ros1)
     writer: Any = Writer1(path) if ros1 else _writer2(path, mcap=mcap)
@@ -124,8 +125,8 @@ def write_bag(
             mount = m.tf(100.0, "base_link", "laser", -0.1, 0.0, 0.5)
             writer.write(tf_conn, int(100.0 * 1e9), m.serialize(mount, TF))
         events: list[tuple[float, str]] = [(100.0 + 0.1 * k, "odom") for k in range(21)]
-        events += [(100.05 + 0.2 * k, "scan") for k in range(10)]
-        events += [(110.0, "scan")]  # far beyond the odometry: dropped
+        events += [(100.05 + scan_shift + 0.2 * k, "scan") for k in range(10)]
+        events += [(110.0 + scan_shift, "scan")]  # far beyond the odometry: dropped
         for stamp, kind in sorted(events):
             ns = int(round(stamp * 1e9))
             if kind == "odom":
@@ -196,6 +197,15 @@ def test_ros2_mcap_storage(tmp_path: Path) -> None:
     for k, scan in enumerate(log.scans):
         assert scan.odom == pytest.approx(odom_pose(100.05 + 0.2 * k), abs=1e-6)
     assert log.scans[0].laser.offset[:2] == pytest.approx((0.2, 0.05), abs=1e-6)
+
+
+def test_scans_all_outside_the_odometry_say_so(tmp_path: Path) -> None:
+    from fusion_slam.pipeline import InputError, open_source
+
+    path = tmp_path / "late"
+    write_bag(path, ros1=False, use_tf=False, scan_shift=1e5)
+    with pytest.raises(InputError, match=r"all 11 scans on /scan lie outside the odometry's"):
+        open_source(str(path))
 
 
 def test_topic_selection(tmp_path: Path) -> None:

@@ -173,6 +173,13 @@ def _open_bag(
         raise InputError(str(exc).splitlines()[0]) from None
     except (OSError, ValueError, KeyError) as exc:  # read_bag turns rosbags' errors to these
         raise InputError(f"{name}: cannot read as a ROS bag: {exc}") from None
+    if not bag.scans and bag.dropped_scans:
+        span = bag.odometry[:, 0] if bag.odometry.size else None
+        within = f" ({span[0]:.3f} to {span[-1]:.3f} s)" if span is not None else ""
+        raise InputError(
+            f"{name}: all {bag.dropped_scans} scans on {bag.scan_topic} lie outside the "
+            f"odometry's time span{within}; check that the scans and the odometry share a clock"
+        )
     laser = _common_laser(bag.scans, name)
     if bag.dropped_scans:
         warnings.warn(
