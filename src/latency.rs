@@ -38,6 +38,12 @@ impl OdometryDelay {
         if self.latency <= 0.0 {
             return odom;
         }
+        // A reading at the same stamp as the last one replaces it: with no time between them
+        // there is nothing to look back through, and keeping both would hold the odometry at
+        // the first reading for as long as the stamps do not advance.
+        if self.history.back().is_some_and(|(t, _)| *t == stamp) {
+            self.history.pop_back();
+        }
         self.history.push_back((stamp, odom));
         let query = stamp - self.latency;
         // Drop readings no longer needed: keep the last one at or before `query`.
@@ -61,6 +67,19 @@ impl OdometryDelay {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn stamps_that_do_not_advance_do_not_freeze_the_odometry() {
+        let mut d = OdometryDelay::new(0.1);
+        d.at_scan(0.0, Pose2::new(0.0, 0.0, 0.0));
+        let mut last = Pose2::IDENTITY;
+        for i in 1..50 {
+            last = d.at_scan(1.0, Pose2::new(0.1 * i as f64, 0.0, 0.0));
+        }
+        // At 0.9 s: nine tenths of the way from the reading at 0 s to the latest at 1 s.
+        assert!((last.x - 0.9 * 4.9).abs() < 1e-12, "{last:?}");
+        assert_eq!(d.history.len(), 2);
+    }
 
     #[test]
     fn zero_latency_passes_through() {
@@ -103,12 +122,12 @@ mod tests {
     }
 
     #[test]
-    fn a_repeated_stamp_does_not_disturb_the_interpolation() {
+    fn a_repeated_stamp_takes_the_latest_reading_at_that_stamp() {
         let mut d = OdometryDelay::new(0.1);
         d.at_scan(0.0, Pose2::new(0.0, 0.0, 0.0));
         d.at_scan(1.0, Pose2::new(1.0, 0.0, 0.0));
         let p = d.at_scan(1.0, Pose2::new(2.0, 0.0, 0.0));
-        // Query 0.9 s lies between 0.0 s and the first reading at 1.0 s.
-        assert!((p.x - 0.9).abs() < 1e-12, "{p:?}");
+        // Query 0.9 s lies between 0.0 s and the latest reading stamped 1.0 s.
+        assert!((p.x - 1.8).abs() < 1e-12, "{p:?}");
     }
 }
