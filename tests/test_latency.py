@@ -123,3 +123,16 @@ def test_estimate_refuses_bad_settings(sim_scans, kwargs, match):
     scans, laser = sim_scans
     with pytest.raises(ValueError, match=match):
         estimate_scan_latency(scans, laser, **kwargs)
+
+
+def test_stamps_that_stop_advancing_do_not_hold_the_robot_still():
+    # A log whose clock stalls: with a latency, the odometry used to stay at the first
+    # reading of the stall, so the filter reported a robot that never moved.
+    segs = room_segments()
+    slam = FusionSlam(SlamConfig(particles=2, scan_latency=0.1), LASER)
+    slam.step(scan(segs, (1.0, 1.0, 0.0)), (1.0, 1.0, 0.0), 0.0)
+    for i in range(1, 30):
+        pose = (1.0 + 0.05 * i, 1.0, 0.0)
+        slam.step(scan(segs, pose), pose, 1.0)
+    assert slam.processed_scans >= 2
+    assert slam.pose.x > 2.0
