@@ -295,7 +295,7 @@ def test_beam_count_and_scan_latency_have_upper_bounds():
 
 def test_ints_beyond_the_float_range_are_value_errors():
     laser = LaserSpec(-0.5, 0.5, 3, 0.0, 10.0)
-    with pytest.raises(ValueError, match="too large for a float"):
+    with pytest.raises(ValueError, match="resolution must be finite"):
         SlamConfig(resolution=10**400)
     with pytest.raises(ValueError, match="finite"):
         LaserSpec(-0.5, 0.5, 3, 0.0, 10**400)
@@ -315,7 +315,7 @@ def test_ints_beyond_the_float_range_are_value_errors():
     ("params", "message"),
     [
         ({"srr": 1e200}, "too large to square"),
-        ({"srr": 10**400}, "too large for a float"),
+        ({"srr": 10**400}, "srr must be finite"),
         ({"particles": math.inf}, "finite"),
         ({"particles": math.nan}, "finite"),
         ({"particles": 10**30}, "particles must be <="),

@@ -12,6 +12,7 @@ from typing import Any, Literal
 import numpy as np
 
 from fusion_slam import _core
+from fusion_slam._numbers import as_float
 
 __all__ = ["SlamConfig", "GMAPPING_PARAMETERS", "GMAPPING_NO_EQUIVALENT"]
 
@@ -29,14 +30,6 @@ _INT_MAX: dict[str, int] = {
 }
 _METHODS = ("rbpf", "gmapping", "fusion")
 _RESAMPLERS = ("systematic", "residual", "multinomial")
-
-
-def _as_float(value: object, what: str) -> float:
-    """``float(value)``, with an int too large for a float as a ValueError."""
-    try:
-        return float(value)  # type: ignore[arg-type]
-    except OverflowError:
-        raise ValueError(f"{what} is too large for a float, got {value!r}") from None
 
 
 @dataclass(frozen=True)
@@ -190,7 +183,7 @@ class SlamConfig:
                     value, (int, float, np.integer, np.floating)
                 ):
                     raise TypeError(f"SlamConfig.{f.name} must be a number, got {value!r}")
-                value = _as_float(value, f"SlamConfig.{f.name}")
+                value = as_float(value)
                 if math.isnan(value) or (math.isinf(value) and f.name != "temporal_update"):
                     raise ValueError(f"SlamConfig.{f.name} must be finite, got {value}")
                 object.__setattr__(self, f.name, value)
@@ -300,7 +293,7 @@ class SlamConfig:
                 value, (int, float, np.integer, np.floating)
             ):
                 raise TypeError(f"slam_gmapping parameter {name} must be a number, got {value!r}")
-            number = _as_float(value, f"slam_gmapping parameter {name}")
+            number = as_float(value)
             if not math.isfinite(number):
                 raise ValueError(f"slam_gmapping parameter {name} must be finite, got {value}")
             if target in ("particles", "kernel_size", "iterations", "beam_skip"):

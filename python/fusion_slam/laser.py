@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from fusion_slam import _core
+from fusion_slam._numbers import as_float
 
 __all__ = ["LaserSpec"]
 
@@ -43,10 +44,7 @@ class LaserSpec:
                 value, (int, float, np.floating, np.integer)
             ):
                 raise TypeError(f"LaserSpec.{name} must be a number, got {type(value).__name__}")
-            try:
-                v = float(value)
-            except OverflowError:  # an int beyond the float range
-                v = math.inf
+            v = as_float(value)
             if not math.isfinite(v):
                 raise ValueError(f"LaserSpec.{name} must be finite, got {v}")
             return v

@@ -11,6 +11,7 @@ from typing import Any, Literal, NamedTuple, get_args
 import numpy as np
 
 from fusion_slam import _core
+from fusion_slam._numbers import as_float
 from fusion_slam.config import SlamConfig
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
@@ -82,10 +83,7 @@ def _as_pose(value: object, name: str) -> tuple[float, float, float]:
     for i, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
             raise TypeError(f"{name}[{i}] must be a number, got {v!r}")
-        try:
-            f = float(v)
-        except OverflowError:  # an int beyond the float range
-            f = math.inf
+        f = as_float(v)
         if not math.isfinite(f):
             raise ValueError(f"{name} must be finite, got {tuple(value)}")
         out.append(f)
@@ -215,10 +213,7 @@ class FusionSlam:
                 stamp, (int, float, np.integer, np.floating)
             ):
                 raise TypeError(f"stamp must be a number of seconds, got {stamp!r}")
-            try:
-                t = float(stamp)
-            except OverflowError:  # an int beyond the float range
-                t = math.inf
+            t = as_float(stamp)
             if not math.isfinite(t):
                 raise ValueError(f"stamp must be finite, got {t}")
         if self._last_stamp is not None and t < self._last_stamp:
