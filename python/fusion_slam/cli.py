@@ -38,7 +38,7 @@ from fusion_slam.pipeline.report import (
     result_table,
     run_rows,
 )
-from fusion_slam.pipeline.sources import BAG_SUFFIXES
+from fusion_slam.pipeline.sources import is_bag_path
 
 __all__ = ["main", "DEMO_WORLD", "DEMO_PARTICLES"]
 
@@ -606,10 +606,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     relations = load_relations(args.relations) if args.relations else None
     stamps, poses, odometry = read_trajectory_file(args.trajectory)
     if args.odometry:
-        path = Path(args.odometry)
-        is_bag = path.is_dir() or path.suffix.lower() in BAG_SUFFIXES
         # A CARMEN log's poses as its lines carry them (what the relations metric expects).
-        mode = "auto" if is_bag else "as_logged"
+        mode = "auto" if is_bag_path(Path(args.odometry)) else "as_logged"
         odometry = open_source(args.odometry, carmen_odometry=mode).odometry
     elif odometry is None:
         odometry = np.column_stack([stamps, poses])

@@ -28,7 +28,7 @@ from fusion_slam.laser import LaserSpec
 from fusion_slam.latency import LatencyEstimate
 from fusion_slam.pipeline.errors import InputError
 
-__all__ = ["Source", "SourceKind", "open_source", "SIM_PREFIX", "BAG_SUFFIXES"]
+__all__ = ["Source", "SourceKind", "open_source", "is_bag_path", "SIM_PREFIX", "BAG_SUFFIXES"]
 
 SourceKind = Literal["carmen", "bag", "sim"]
 
@@ -309,11 +309,17 @@ def open_source(
             f"{spec}: a directory, but not a ROS 2 bag (it has no metadata.yaml); give a "
             "CARMEN log, a ROS 1 .bag, a ROS 2 bag directory or sim:WORLD"
         )
-    if path.is_dir() or path.suffix.lower() in BAG_SUFFIXES:
+    if is_bag_path(path):
         _warn_ignored({"carmen_odometry": carmen_odometry != "auto"}, "CARMEN", spec)
         return _open_bag(path, spec, scan_topic, odom_topic, base_frame)
     _warn_ignored(bag_options, "bag", spec)
     return _open_carmen(path, spec, carmen_odometry)
+
+
+def is_bag_path(path: Path) -> bool:
+    """Whether :func:`open_source` reads ``path`` as a ROS bag (a directory, or a bag file
+    suffix) rather than as a CARMEN log."""
+    return path.is_dir() or path.suffix.lower() in BAG_SUFFIXES
 
 
 def _warn_ignored(given: dict[str, bool], kind: str, spec: str) -> None:
