@@ -247,8 +247,8 @@ def result_table(result: PipelineResult) -> str:
     if result.source.kind == "carmen":
         table += (
             "\nraw odometry: the log's odometry as read with --carmen-odometry (by default "
-            "interpolated at each scan's stamp), before the scan-latency shift the filter "
-            "applies; it is odometry.tum. `fusion-slam eval LOG` scores the poses the log's lines "
-            "carry."
+            "interpolated at each scan's stamp where the log's clocks allow, else as logged; the "
+            "input line says which), before the scan-latency shift the filter applies; it is "
+            "odometry.tum. `fusion-slam eval LOG` scores the poses the log's lines carry."
         )
     return table

@@ -203,7 +203,12 @@ def _open_bag(
         odometry=_odometry_table(bag.scans),
         description=(
             f"ROS bag: {len(bag.scans)} scans on {bag.scan_topic}, odometry from "
-            f"{bag.odometry_source}, laser offset from {bag.laser_offset_source}"
+            f"{bag.odometry_source}, "
+            + (
+                "laser offset zero (no base -> laser transform in the bag)"
+                if bag.laser_offset_source.startswith("none")
+                else f"laser offset from {bag.laser_offset_source}"
+            )
         ),
     )
 
