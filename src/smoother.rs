@@ -268,6 +268,28 @@ fn solve_block_tridiagonal(
 mod tests {
     use super::*;
 
+    /// 101 poses 0.3 m apart along a circle of 3 m radius, heading along it.
+    fn curve() -> Vec<Pose2> {
+        (0..101)
+            .map(|i| {
+                let t = i as f64 * 0.1;
+                Pose2::new(t.sin() * 3.0, (1.0 - t.cos()) * 3.0, t)
+            })
+            .collect()
+    }
+
+    /// The interpolated trajectory the filter would hand to the smoother (stamps 0, 1, 2 s…).
+    fn interpolated(processed: &[Option<Pose2>], odom: &[Pose2]) -> Vec<Pose2> {
+        let stamps: Vec<f64> = (0..odom.len()).map(|i| i as f64).collect();
+        crate::trajectory::fill_steps(
+            processed,
+            odom,
+            &stamps,
+            2.0,
+            crate::trajectory::Between::Interpolated,
+        )
+    }
+
     fn noise() -> SmootherNoise {
         SmootherNoise {
             pose_std_xy: 0.01,
@@ -324,12 +346,7 @@ mod tests {
         // Odometry that drifts from the processed poses, smoothed with absurd noise values
         // (odometry trusted 1e5 times more than the poses, or not at all): the iteration may
         // stop early but must not diverge (it used to run off by 1e10 m and more).
-        let truth: Vec<Pose2> = (0..101)
-            .map(|i| {
-                let t = i as f64 * 0.1;
-                Pose2::new(t.sin() * 3.0, (1.0 - t.cos()) * 3.0, t)
-            })
-            .collect();
+        let truth = curve();
         let odom: Vec<Pose2> = truth
             .iter()
             .map(|p| Pose2::new(1.05 * p.x, 1.05 * p.y, 1.1 * p.theta))
@@ -339,14 +356,7 @@ mod tests {
             .enumerate()
             .map(|(i, p)| (i % 5 == 0).then_some(*p))
             .collect();
-        let stamps: Vec<f64> = (0..101).map(|i| i as f64).collect();
-        let init = crate::trajectory::fill_steps(
-            &processed,
-            &odom,
-            &stamps,
-            2.0,
-            crate::trajectory::Between::Interpolated,
-        );
+        let init = interpolated(&processed, &odom);
         for (xy, theta) in [(1e-7, 0.0175), (1e-30, 0.0175), (0.01, 100.0), (0.01, 1e20)] {
             let n = SmootherNoise {
                 odom_std_xy: xy,
@@ -370,12 +380,7 @@ mod tests {
     fn noisy_processed_poses_get_closer_to_the_truth() {
         // The truth drives a curve; odometry is exact in the short run but drifts by a
         // scale error; processed poses every 5 steps are the truth plus alternating ±1.5 cm.
-        let truth: Vec<Pose2> = (0..101)
-            .map(|i| {
-                let t = i as f64 * 0.1;
-                Pose2::new(t.sin() * 3.0, (1.0 - t.cos()) * 3.0, t)
-            })
-            .collect();
+        let truth = curve();
         let odom: Vec<Pose2> = truth
             .iter()
             .map(|p| Pose2::new(1.01 * p.x, 1.01 * p.y, p.theta))
@@ -390,13 +395,7 @@ mod tests {
                 })
             })
             .collect();
-        let init = crate::trajectory::fill_steps(
-            &processed,
-            &odom,
-            &(0..101).map(|i| i as f64).collect::<Vec<_>>(),
-            2.0,
-            crate::trajectory::Between::Interpolated,
-        );
+        let init = interpolated(&processed, &odom);
         let out = smooth(&processed, &odom, &init, &noise());
         let err = |traj: &[Pose2]| -> f64 {
             traj.iter()
