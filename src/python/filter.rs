@@ -1,14 +1,12 @@
 //! `_core.Filter`: the particle filter behind `fusion_slam.FusionSlam`.
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
-
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt};
 
-use super::error::{guarded, panic_to_py, to_py};
+use super::error::{guarded, to_py};
 use crate::config::{Method, SlamConfig};
 use crate::filter::SlamFilter;
 use crate::laser::LaserGeometry;
@@ -202,12 +200,8 @@ impl PyFilter {
             odom
         };
         let inner = &mut self.inner;
-        let result =
-            py.detach(|| catch_unwind(AssertUnwindSafe(|| inner.step(&ranges, odom, stamp))));
-        match result {
-            Ok(r) => r.map(pose_tuple).map_err(to_py),
-            Err(payload) => Err(panic_to_py(payload)),
-        }
+        py.detach(|| guarded(|| inner.step(&ranges, odom, stamp).map_err(to_py)))
+            .map(pose_tuple)
     }
 
     /// Checks a step's input without changing anything (raises ValueError): the beam count,

@@ -3,7 +3,6 @@
 //! Thin: argument conversion, errors as `ValueError` / `TypeError`, the GIL released around
 //! simulation, ray casting and rasterisation. The typed wrapper is `fusion_slam.sim`.
 
-use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::Arc;
 
 use numpy::ndarray::{Array1, Array2};
@@ -17,7 +16,7 @@ use sim2d::{
     SimConfig, SimError, Simulator, TrueGrid, World,
 };
 
-use super::error::panic_to_py;
+use super::error::guarded;
 
 /// Every simulator error is a bad argument from Python's point of view.
 fn sim_err(e: SimError) -> PyErr {
@@ -26,8 +25,7 @@ fn sim_err(e: SimError) -> PyErr {
 
 /// Runs `f` without the GIL; a panic becomes `RuntimeError` instead of aborting.
 fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
-    py.detach(|| catch_unwind(AssertUnwindSafe(f)))
-        .map_err(panic_to_py)
+    py.detach(|| guarded(|| Ok(f())))
 }
 
 fn number(value: &Bound<'_, PyAny>, what: &str) -> PyResult<f64> {
