@@ -5,6 +5,7 @@ from __future__ import annotations
 import bz2
 import gzip
 import math
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -94,6 +95,42 @@ def test_param_offset_and_truepos(tmp_path: Path) -> None:
     assert log.scans[1].truth is None  # after the last TRUEPOS: no extrapolation
     assert log.truepos is not None and log.truepos.shape == (2, 4)
     assert log.skipped == {"#": 1, "SOMETHING_NEW": 1}
+
+
+def test_truepos_with_a_repeated_stamp_uses_the_last_line(tmp_path: Path) -> None:
+    path = tmp_path / "repeat.clf"
+    path.write_text(
+        "TRUEPOS 0.0 0.0 0.0 0 0 0 10.0 host 0\n"
+        "TRUEPOS 5.0 5.0 0.0 0 0 0 11.0 host 0\n"  # replaced by the next line
+        "TRUEPOS 2.0 0.0 0.0 0 0 0 11.0 host 0\n"
+        "TRUEPOS 4.0 0.0 0.0 0 0 0 12.0 host 0\n"
+        + flaser_line([1.0, 2.0, 3.0], (0.0, 0.0, 0.0), 10.5)
+        + flaser_line([1.0, 2.0, 3.0], (0.0, 0.0, 0.0), 11.0)
+        + flaser_line([1.0, 2.0, 3.0], (0.0, 0.0, 0.0), 11.5)
+    )
+    with pytest.warns(UserWarning, match=r"1 TRUEPOS line\(s\) share their stamp"):
+        log = read_carmen(path)
+    # by hand: halfway from (0, 0) to the kept (2, 0), at it, halfway on to (4, 0)
+    assert [s.truth for s in log.scans] == [
+        pytest.approx((1.0, 0.0, 0.0)),
+        pytest.approx((2.0, 0.0, 0.0)),
+        pytest.approx((3.0, 0.0, 0.0)),
+    ]
+    assert log.truepos is not None and log.truepos.shape == (4, 4)
+
+
+def test_truepos_repeated_with_the_same_pose_is_silent(tmp_path: Path) -> None:
+    path = tmp_path / "same.clf"
+    path.write_text(
+        "TRUEPOS 1.0 0.0 0.5 0 0 0 10.0 host 0\n"
+        "TRUEPOS 1.0 0.0 0.5 0 0 0 10.0 host 0\n"
+        "TRUEPOS 3.0 0.0 0.5 0 0 0 11.0 host 0\n"
+        + flaser_line([1.0, 2.0, 3.0], (0.0, 0.0, 0.0), 10.25)
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        log = read_carmen(path)
+    assert log.scans[0].truth == pytest.approx((1.5, 0.0, 0.5))
 
 
 def test_robotlaser1_negative_increment(tmp_path: Path) -> None:

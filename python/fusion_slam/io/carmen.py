@@ -475,6 +475,8 @@ def read_carmen(
         The scans in file order with stamps as written (see the module docs about intel's
         out-of-order stamps). When the log has TRUEPOS lines, each scan's ``truth`` is the
         TRUEPOS pose interpolated at its stamp (``None`` outside the TRUEPOS time span).
+        Of TRUEPOS lines with the same stamp the last in the file is used (a warning says
+        how many disagreed with it); :attr:`CarmenLog.truepos` keeps every line.
     """
     parser = _Parser(Path(path), flaser_range_max, on_error)
     sync = _OdometrySync(odometry)
@@ -598,9 +600,7 @@ def _stamps_never_decrease(messages: list[tuple[str, object]]) -> bool:
 
 
 def _attach_truth(scans: list[LaserScanRecord], truepos: np.ndarray) -> list[LaserScanRecord]:
-    order = np.argsort(truepos[:, 0], kind="stable")
-    stamps = truepos[order, 0]
-    poses = truepos[order, 1:4]
+    stamps, poses = _truth_by_stamp(truepos)
     scan_stamps = np.array([s.stamp for s in scans])
     at_scans = interpolate_poses(stamps, poses, scan_stamps)
     inside = (scan_stamps >= stamps[0]) & (scan_stamps <= stamps[-1])
@@ -614,6 +614,31 @@ def _attach_truth(scans: list[LaserScanRecord], truepos: np.ndarray) -> list[Las
         )
         for i, s in enumerate(scans)
     ]
+
+
+def _truth_by_stamp(truepos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """TRUEPOS rows sorted by stamp, one per stamp: of lines with the same stamp the last in
+    the file wins (as a repeated odometry stamp does for the scan latency), with one warning
+    when they disagree, since the true pose at that instant is then ambiguous."""
+    order = np.argsort(truepos[:, 0], kind="stable")
+    rows = truepos[order]
+    last_of_stamp = np.append(rows[1:, 0] != rows[:-1, 0], True)
+    kept = rows[last_of_stamp]
+    # each dropped row against the kept row of its stamp
+    group = np.cumsum(last_of_stamp[::-1])[::-1]
+    kept_of_row = kept[kept.shape[0] - group]
+    delta = rows[:, 1:4] - kept_of_row[:, 1:4]
+    delta[:, 2] = wrap_angle(delta[:, 2])
+    conflicting = int(np.count_nonzero(np.any(np.abs(delta) > 1e-9, axis=1)))
+    if conflicting:
+        warnings.warn(
+            f"{conflicting} TRUEPOS line(s) share their stamp with a later TRUEPOS line that "
+            "gives another pose; the last line in the file with each stamp is used as the "
+            "ground truth",
+            UserWarning,
+            stacklevel=4,
+        )
+    return kept[:, 0], kept[:, 1:4]
 
 
 def write_carmen_corrected(
