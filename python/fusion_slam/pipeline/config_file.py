@@ -33,6 +33,8 @@ from fusion_slam.yaml_numbers import load_yaml
 __all__ = [
     "load_config_file",
     "build_config",
+    "config_from_contents",
+    "explicit_fields",
     "METHODS",
     "METHOD_PRESETS",
     "SLAM_KEYS",
@@ -136,14 +138,6 @@ def load_config_file(path: str | os.PathLike[str]) -> tuple[str, dict[str, Any]]
     return style, values
 
 
-def file_sets(config_file: str | os.PathLike[str] | None, name: str) -> bool:
-    """Whether the configuration file gives the SlamConfig field ``name`` itself."""
-    if config_file is None:
-        return False
-    style, values = load_config_file(config_file)
-    return style == "slam" and name in values
-
-
 def build_config(
     *,
     config_file: str | os.PathLike[str] | None = None,
@@ -165,6 +159,49 @@ def build_config(
     Raises:
         InputError: bad file or invalid parameter value, or ``method`` in ``overrides``.
     """
+    explicit = explicit_fields(
+        method=method, particles=particles, seed=seed, threads=threads, overrides=overrides
+    )
+    contents = None if config_file is None else load_config_file(config_file)
+    return config_from_contents(contents, explicit, source=config_file)
+
+
+def config_from_contents(
+    contents: tuple[str, dict[str, Any]] | None,
+    explicit: Mapping[str, Any],
+    *,
+    source: str | os.PathLike[str] | None = None,
+) -> SlamConfig:
+    """The configuration from a file's ``(style, values)`` (:func:`load_config_file`, or
+    ``None`` for no file) with the SlamConfig fields ``explicit`` applied over it.
+
+    ``source`` names the file in error messages. Raises :class:`InputError` for an invalid
+    value."""
+    explicit = dict(explicit)
+    try:
+        if contents is None:
+            return SlamConfig.from_dict(explicit)
+        style, values = contents
+        if style == "slam":
+            return SlamConfig.from_dict({**values, **explicit})
+        explicit.setdefault("method", "fusion")
+        return SlamConfig.from_gmapping(values, **explicit)
+    except InputError:
+        raise
+    except (ValueError, TypeError) as exc:
+        where = f"{source}: " if source is not None else ""
+        raise InputError(f"{where}{exc}") from None
+
+
+def explicit_fields(
+    *,
+    method: str | None = None,
+    particles: int | None = None,
+    seed: int | None = None,
+    threads: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The SlamConfig fields :func:`build_config`'s arguments set (its docs), checked."""
     if overrides and "method" in overrides:
         raise InputError(
             "the method is chosen with --method or the config file, not with --set method=..."
@@ -182,16 +219,4 @@ def build_config(
         if value is not None:
             explicit[name] = value
     explicit.update(overrides or {})
-    try:
-        if config_file is None:
-            return SlamConfig.from_dict(explicit)
-        style, values = load_config_file(config_file)
-        if style == "slam":
-            return SlamConfig.from_dict({**values, **explicit})
-        explicit.setdefault("method", "fusion")
-        return SlamConfig.from_gmapping(values, **explicit)
-    except InputError:
-        raise
-    except (ValueError, TypeError) as exc:
-        where = f"{config_file}: " if config_file is not None else ""
-        raise InputError(f"{where}{exc}") from None
+    return explicit

@@ -19,7 +19,11 @@ from fusion_slam.eval import MapAccuracy, Relations, read_relations
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.io.carmen import monotone_stamps
 from fusion_slam.latency import LatencyEstimate, estimate_scan_latency
-from fusion_slam.pipeline.config_file import build_config, file_sets
+from fusion_slam.pipeline.config_file import (
+    config_from_contents,
+    explicit_fields,
+    load_config_file,
+)
 from fusion_slam.pipeline.diagnostics import DiagnosticsLog
 from fusion_slam.pipeline.errors import InputError
 from fusion_slam.pipeline.metrics import (
@@ -273,14 +277,12 @@ def run_pipeline(
         InputError: any user mistake (missing file, wrong format, bad parameter, unknown
             world, relations outside the log).
     """
-    config = build_config(
-        config_file=config_file,
-        method=method,
-        particles=particles,
-        seed=seed,
-        threads=threads,
-        overrides=overrides,
+    # the file is read once: the configuration and the latency rule must see the same file
+    contents = None if config_file is None else load_config_file(config_file)
+    explicit = explicit_fields(
+        method=method, particles=particles, seed=seed, threads=threads, overrides=overrides
     )
+    config = config_from_contents(contents, explicit, source=config_file)
     label = method or config.method
     if isinstance(relations, (str, os.PathLike)):
         relations = load_relations(relations)
@@ -303,7 +305,9 @@ def run_pipeline(
         source,
         config,
         scan_latency,
-        config_gives_it=file_sets(config_file, "scan_latency"),
+        config_gives_it=contents is not None
+        and contents[0] == "slam"
+        and "scan_latency" in contents[1],
     )
     try:
         config = config.replace(scan_latency=latency)
