@@ -62,7 +62,11 @@ pub fn match_scan(
     let mut lstep = params.linear_step;
     let mut astep = params.angular_step;
     let mut halvings = 0u32;
+    // The move that reached `best_pose`: its opposite leads back to the pose it came from,
+    // whose score is known to be lower, so it is not evaluated again.
+    let mut arrived_by: Option<usize> = None;
     while halvings < params.iterations && evaluations < params.max_evaluations {
+        // In opposite pairs: move `i` undoes move `i ^ 1`.
         let moves = [
             (lstep, 0.0, 0.0),
             (-lstep, 0.0, 0.0),
@@ -71,25 +75,30 @@ pub fn match_scan(
             (0.0, 0.0, astep),
             (0.0, 0.0, -astep),
         ];
-        let mut improved: Option<(Pose2, BeamEvaluation)> = None;
-        for (dx, dy, dt) in moves {
+        let mut improved: Option<(usize, Pose2, BeamEvaluation)> = None;
+        for (i, (dx, dy, dt)) in moves.into_iter().enumerate() {
+            if arrived_by.is_some_and(|a| a ^ 1 == i) {
+                continue;
+            }
             let candidate = Pose2::new(best_pose.x + dx, best_pose.y + dy, best_pose.theta + dt);
             let ev = evaluate_robot_pose(model, grid, scan, laser_offset, &candidate);
             evaluations += 1;
-            let to_beat = improved.map_or(best.score, |(_, e)| e.score);
+            let to_beat = improved.map_or(best.score, |(_, _, e)| e.score);
             if ev.score > to_beat {
-                improved = Some((candidate, ev));
+                improved = Some((i, candidate, ev));
             }
         }
         match improved {
-            Some((p, ev)) => {
+            Some((i, p, ev)) => {
                 best_pose = p;
                 best = ev;
+                arrived_by = Some(i);
             }
             None => {
                 lstep *= 0.5;
                 astep *= 0.5;
                 halvings += 1;
+                arrived_by = None;
             }
         }
     }
@@ -108,13 +117,18 @@ mod tests {
     use crate::likelihood::BeamModelParams;
     use crate::synthetic::{laser360, Room};
 
-    #[test]
-    fn synthetic_room_match_converges_from_offset() {
+    const TRUTH: Pose2 = Pose2 {
+        x: 3.1,
+        y: 2.05,
+        theta: 0.2,
+    };
+
+    /// The room mapped from a few poses around [`TRUTH`], as a robot would have; the model,
+    /// the matcher's parameters and the scan taken at the truth.
+    fn setup() -> (OccupancyGrid, BeamModel, MatcherParams, PreparedScan) {
         let room = Room::new();
         let laser = laser360();
-        let truth = Pose2::new(3.1, 2.05, 0.2);
         let mut grid = OccupancyGrid::new(0.05);
-        // Build the map from a few poses around the truth, as a robot would have.
         for p in [
             Pose2::new(3.0, 2.0, 0.0),
             Pose2::new(3.5, 2.2, 0.5),
@@ -140,7 +154,67 @@ mod tests {
             min_score: 0.0,
             max_evaluations: 400,
         };
-        let scan = PreparedScan::new(&laser, &room.scan(&laser, &truth), 8.0, 0, false);
+        let scan = PreparedScan::new(&laser, &room.scan(&laser, &TRUTH), 8.0, 0, false);
+        (grid, model, params, scan)
+    }
+
+    /// The hill climb as the module documentation states it, every move evaluated.
+    fn plain_hill_climb(
+        model: &BeamModel,
+        grid: &OccupancyGrid,
+        scan: &PreparedScan,
+        start: Pose2,
+        params: &MatcherParams,
+    ) -> (Pose2, f64, u32, u32) {
+        let eval = |p: &Pose2| evaluate_robot_pose(model, grid, scan, &Pose2::IDENTITY, p).score;
+        let (mut pose, mut score, mut evaluations, mut moves) = (start, eval(&start), 1, 0);
+        let (mut l, mut a) = (params.linear_step, params.angular_step);
+        for _ in 0..params.iterations {
+            loop {
+                let mut next: Option<(Pose2, f64)> = None;
+                for (dx, dy, dt) in [(l, 0., 0.), (-l, 0., 0.), (0., l, 0.), (0., -l, 0.)]
+                    .into_iter()
+                    .chain([(0., 0., a), (0., 0., -a)])
+                {
+                    let c = Pose2::new(pose.x + dx, pose.y + dy, pose.theta + dt);
+                    let s = eval(&c);
+                    evaluations += 1;
+                    if s > next.map_or(score, |(_, b)| b) {
+                        next = Some((c, s));
+                    }
+                }
+                let Some((p, s)) = next else { break };
+                (pose, score) = (p, s);
+                moves += 1;
+            }
+            (l, a) = (l * 0.5, a * 0.5);
+        }
+        (pose, score, evaluations, moves)
+    }
+
+    #[test]
+    fn skipping_the_way_back_changes_nothing_but_the_work() {
+        let (grid, model, params, scan) = setup();
+        for (dx, dy, dt) in [(0.12, -0.05, 0.06), (-0.1, 0.08, -0.04), (0.0, 0.15, 0.0)] {
+            let start = Pose2::new(TRUTH.x + dx, TRUTH.y + dy, TRUTH.theta + dt);
+            let m = match_scan(&model, &grid, &scan, &Pose2::IDENTITY, start, &params);
+            let (pose, score, evaluations, moves) =
+                plain_hill_climb(&model, &grid, &scan, start, &params);
+            assert_eq!(
+                (m.pose, m.evaluation.score),
+                (pose, score),
+                "from {start:?}"
+            );
+            // one evaluation fewer after every move made
+            assert!(moves > 0);
+            assert_eq!(m.evaluations + moves, evaluations);
+        }
+    }
+
+    #[test]
+    fn synthetic_room_match_converges_from_offset() {
+        let (grid, model, params, scan) = setup();
+        let truth = TRUTH;
         let three_deg = 3f64.to_radians();
         for (dx, dy, dt) in [
             (0.1, 0.0, three_deg),
