@@ -102,6 +102,21 @@ def test_rpe_heading_drift_and_metres() -> None:
         relative_pose_error(est, ref, delta=1.5)
 
 
+def test_rpe_metres_refuses_a_delta_within_the_path_tolerance() -> None:
+    # Standing still for two poses: a delta under the 1e-6 m tolerance could end a segment at
+    # its own start (zero motion) or before it, and score a jump in the estimate as error.
+    ref = np.array([[0, 0, 0], [0, 0, 0], [0, 0, 0], [1, 0, 0], [2, 0, 0]], dtype=float)
+    est = ref.copy()
+    est[1] = [5, 0, 0]
+    for delta in (5e-7, 1e-6):
+        with pytest.raises(ValueError, match="more than 1e-06 m"):
+            relative_pose_error(est, ref, delta=delta, unit="metres")
+    # just over it, each segment ends at the first pose that moved: (0→3), (1→3), (2→3), (3→4)
+    small = relative_pose_error(est, ref, delta=2e-6, unit="metres")
+    assert small.pairs[:, 0].tolist() == [0, 1, 2, 3]
+    assert small.translational.max == pytest.approx(5.0)  # the jump at pose 1, seen from it
+
+
 def test_rpe_segments_do_not_move_with_file_rounding() -> None:
     # A steady 0.04 m per pose, so many segment ends lie at exactly 1 m. Rounding the poses
     # at 1e-9 m (a TUM file's 9 decimals) must pick the same ends, hence the same error.

@@ -221,7 +221,8 @@ def relative_pose_error(
             :func:`absolute_trajectory_error`; segments are taken over the associated pairs.
         delta: segment length: a whole number of frames (``unit="frames"``) or metres along
             the reference path (``unit="metres"``, the segment from ``i`` ends at the first
-            ``j`` with path length ≥ ``delta``).
+            ``j`` with path length ≥ ``delta``, to a micrometre; ``delta`` must exceed
+            that micrometre).
 
     Raises:
         ValueError: bad ``delta``/``unit``, or the trajectory is too short for one segment.
@@ -236,8 +237,12 @@ def relative_pose_error(
         start = np.arange(n - int(delta))
         end = start + int(delta)
     elif unit == "metres":
-        if not (math.isfinite(delta) and delta > 0):
-            raise ValueError(f"delta in metres must be positive, got {delta}")
+        if not (math.isfinite(delta) and delta > _PATH_TOLERANCE_M):
+            # at or under the tolerance a segment could end at or before its own start
+            raise ValueError(
+                f"delta in metres must be more than {_PATH_TOLERANCE_M:g} m (the path length "
+                f"tolerance), got {delta}"
+            )
         path = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(ref[:, :2], axis=0).T))])
         # A segment ends at the first pose at least `delta` along, to a micrometre: at a
         # steady speed an end often lies at exactly `delta`, and a tighter tolerance let the
