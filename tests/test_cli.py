@@ -156,6 +156,13 @@ def test_compare_writes_table_and_figure(capsys, intel_excerpt, tmp_path):  # no
     assert (tmp_path / "compare.png").read_bytes()[:4] == b"\x89PNG"
     for method in ("rbpf", "gmapping", "fusion"):
         assert (tmp_path / method / "summary.json").exists()
+    # The maps column is each method's own memory, as its summary gives it.
+    lines = {line.split()[0]: line for line in out.splitlines() if line.strip()}
+    column = lines["method"].index("maps [MB]")  # the table's columns are left-aligned
+    for r in runs:
+        cell = lines[r["method"]][column:].split()[0]
+        assert float(cell) == pytest.approx(r["map_memory_mb"], abs=0.05)
+    assert "peak so far" in out and "peak so far" in table
 
 
 def test_run_on_ros_bag(capsys, tmp_path):

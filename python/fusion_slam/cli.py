@@ -558,7 +558,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     _check_out_dir(Path(args.out))
     for method in args.methods:  # each method's outputs go to OUT/METHOD
         _check_out_dir(Path(args.out) / method)
-    from fusion_slam.pipeline.compare import comparison_rows, write_comparison
+    from fusion_slam.pipeline.compare import COMPARISON_NOTE, comparison_rows, write_comparison
 
     note = _Notes(not _progress_wanted(args))
     kwargs = _pipeline_kwargs(args)
@@ -588,6 +588,7 @@ def _cmd_compare(args: argparse.Namespace) -> int:
     table = format_table(*comparison_rows(results))
     print(f"scan latency {latency_line(results[0])}")
     print(table)
+    print(COMPARISON_NOTE)
     print()
     names = ", ".join(p.name for p in written.values())
     print(f"outputs in {out} ({names}, one directory per method)")

@@ -12,7 +12,14 @@ from fusion_slam.pipeline.metrics import RPE_DELTA_M, TrajectoryMetrics
 from fusion_slam.pipeline.report import format_table, jsonable, latency_line, mean_std, number
 from fusion_slam.pipeline.run import PipelineResult
 
-__all__ = ["comparison_rows", "write_comparison"]
+__all__ = ["COMPARISON_NOTE", "comparison_rows", "write_comparison"]
+
+COMPARISON_NOTE = (
+    "Wall time is the filter's compute time. Maps is the memory of the method's own maps at "
+    "the end (shared tiles counted once); peak RSS is the process's peak so far, since the "
+    "methods run one after the other in one process."
+)
+"""What the comparison table's time and memory columns mean (printed under it)."""
 
 
 def comparison_rows(results: Sequence[PipelineResult]) -> tuple[list[str], list[list[str]]]:
@@ -24,7 +31,15 @@ def comparison_rows(results: Sequence[PipelineResult]) -> tuple[list[str], list[
     has_relations = first.metrics.relations is not None
     has_truth = first.metrics.ate is not None
     has_map = first.map_accuracy is not None
-    headers = ["method", "particles", "processed", "wall [s]", "ms/scan", "peak RSS [MB]"]
+    headers = [
+        "method",
+        "particles",
+        "processed",
+        "wall [s]",
+        "ms/scan",
+        "maps [MB]",
+        "peak RSS [MB]",
+    ]
     if has_relations:
         headers += ["rel. trans [m]", "rel. rot [deg]"]
     if has_truth:
@@ -57,13 +72,14 @@ def comparison_rows(results: Sequence[PipelineResult]) -> tuple[list[str], list[
             str(r.processed_scans),
             f"{r.wall_time_s:.2f}",
             number(r.ms_per_processed_scan, 1),
+            f"{r.map_memory_mb:.1f}",
             f"{r.peak_rss_mb:.0f}",
         ]
         + metric_cells(r.metrics, r.map_accuracy)
         for r in results
     ]
     if has_relations or has_truth:
-        rows.append(["raw odometry"] + ["-"] * 5 + metric_cells(first.odometry_metrics, None))
+        rows.append(["raw odometry"] + ["-"] * 6 + metric_cells(first.odometry_metrics, None))
     return headers, rows
 
 
@@ -105,9 +121,7 @@ def write_comparison(
     written["markdown"].write_text(
         f"# {source.name}\n\n{source.description}; scan latency "
         f"{latency_line(results[0])}\n\n"
-        f"{format_table(headers, rows, markdown=True)}\n\n"
-        "Wall time is the filter's compute time; peak RSS is the process's peak so far (the "
-        "methods run one after the other in one process).\n",
+        f"{format_table(headers, rows, markdown=True)}\n\n{COMPARISON_NOTE}\n",
         encoding="utf-8",
     )
     summaries = {"input": source.name, "runs": [summary_dict(r) for r in results]}
