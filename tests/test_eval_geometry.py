@@ -19,7 +19,9 @@ from fusion_slam.eval._geometry import (
 
 def test_wrap_angle() -> None:
     assert wrap_angle(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
-    assert wrap_angle(math.pi) == pytest.approx(-math.pi)
+    # (-pi, pi], like the Rust core's wrap_angle
+    assert wrap_angle(math.pi) == math.pi and wrap_angle(-math.pi) == math.pi
+    assert wrap_angle(-math.pi + 1e-9) == pytest.approx(-math.pi + 1e-9)
     assert isinstance(wrap_angle(0.5), float)
     np.testing.assert_allclose(
         wrap_angle(np.array([0.0, 2 * math.pi, -7.0])), [0, 0, -7 + 2 * math.pi]
@@ -29,7 +31,7 @@ def test_wrap_angle() -> None:
 def test_compose_inverse_relative() -> None:
     a = np.array([1.0, 2.0, math.pi / 2])
     b = np.array([1.0, 0.0, math.pi / 2])
-    assert compose(a, b).tolist() == pytest.approx([1.0, 3.0, -math.pi])
+    assert compose(a, b).tolist() == pytest.approx([1.0, 3.0, math.pi])
     np.testing.assert_allclose(compose(a, inverse(a)), [0, 0, 0], atol=1e-12)
     rng = np.random.default_rng(1)
     p, q = rng.normal(size=(5, 3)), rng.normal(size=(5, 3))

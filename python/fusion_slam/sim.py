@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fusion_slam import _core
+from fusion_slam.eval._geometry import wrap_angle
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
 
@@ -357,7 +358,7 @@ class Simulator:
             else:
                 c, s = math.cos(th), math.sin(th)
                 lx, ly = x + c * ox - s * oy, y + s * ox + c * oy
-                lth = math.atan2(math.sin(th + oyaw), math.cos(th + oyaw))
+                lth = wrap_angle(th + oyaw)
                 fov = laser.angle_increment * (laser.count - 1)
                 lines.append(
                     f"ROBOTLASER1 99 {laser.angle_min:.17g} {fov:.17g} "

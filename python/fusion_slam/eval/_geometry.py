@@ -26,8 +26,9 @@ def wrap_angle(angle: float) -> float: ...
 @overload
 def wrap_angle(angle: np.ndarray) -> np.ndarray: ...
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
-    """Wrap angles (radians) into ``[-pi, pi)``. Scalars in, scalar out."""
-    wrapped = np.mod(np.asarray(angle, dtype=np.float64) + np.pi, 2.0 * np.pi) - np.pi
+    """Wrap angles (radians) into ``(-pi, pi]``, as the Rust core does. Scalars in, scalar
+    out. The package's one wrap in Python."""
+    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=np.float64), 2.0 * np.pi)
     if np.ndim(wrapped) == 0:
         return float(wrapped)
     return wrapped
