@@ -33,8 +33,7 @@ from fusion_slam.yaml_numbers import load_yaml
 __all__ = [
     "load_config_file",
     "build_config",
-    "config_from_contents",
-    "explicit_fields",
+    "build_config_with_file",
     "METHODS",
     "METHOD_PRESETS",
     "SLAM_KEYS",
@@ -159,49 +158,29 @@ def build_config(
     Raises:
         InputError: bad file or invalid parameter value, or ``method`` in ``overrides``.
     """
-    explicit = explicit_fields(
-        method=method, particles=particles, seed=seed, threads=threads, overrides=overrides
+    config, _ = build_config_with_file(
+        config_file=config_file,
+        method=method,
+        particles=particles,
+        seed=seed,
+        threads=threads,
+        overrides=overrides,
     )
-    contents = None if config_file is None else load_config_file(config_file)
-    return config_from_contents(contents, explicit, source=config_file)
+    return config
 
 
-def config_from_contents(
-    contents: tuple[str, dict[str, Any]] | None,
-    explicit: Mapping[str, Any],
+def build_config_with_file(
     *,
-    source: str | os.PathLike[str] | None = None,
-) -> SlamConfig:
-    """The configuration from a file's ``(style, values)`` (:func:`load_config_file`, or
-    ``None`` for no file) with the SlamConfig fields ``explicit`` applied over it.
-
-    ``source`` names the file in error messages. Raises :class:`InputError` for an invalid
-    value."""
-    explicit = dict(explicit)
-    try:
-        if contents is None:
-            return SlamConfig.from_dict(explicit)
-        style, values = contents
-        if style == "slam":
-            return SlamConfig.from_dict({**values, **explicit})
-        explicit.setdefault("method", "fusion")
-        return SlamConfig.from_gmapping(values, **explicit)
-    except InputError:
-        raise
-    except (ValueError, TypeError) as exc:
-        where = f"{source}: " if source is not None else ""
-        raise InputError(f"{where}{exc}") from None
-
-
-def explicit_fields(
-    *,
+    config_file: str | os.PathLike[str] | None = None,
     method: str | None = None,
     particles: int | None = None,
     seed: int | None = None,
     threads: int | None = None,
     overrides: Mapping[str, Any] | None = None,
-) -> dict[str, Any]:
-    """The SlamConfig fields :func:`build_config`'s arguments set (its docs), checked."""
+) -> tuple[SlamConfig, tuple[str, dict[str, Any]] | None]:
+    """:func:`build_config`, and the file's ``(style, values)`` as :func:`load_config_file`
+    read them (``None`` without a file), for callers that ask what the file itself sets
+    without reading it a second time."""
     if overrides and "method" in overrides:
         raise InputError(
             "the method is chosen with --method or the config file, not with --set method=..."
@@ -219,4 +198,17 @@ def explicit_fields(
         if value is not None:
             explicit[name] = value
     explicit.update(overrides or {})
-    return explicit
+    contents = None if config_file is None else load_config_file(config_file)
+    try:
+        if contents is None:
+            return SlamConfig.from_dict(explicit), None
+        style, values = contents
+        if style == "slam":
+            return SlamConfig.from_dict({**values, **explicit}), contents
+        explicit.setdefault("method", "fusion")
+        return SlamConfig.from_gmapping(values, **explicit), contents
+    except InputError:
+        raise
+    except (ValueError, TypeError) as exc:
+        where = f"{config_file}: " if config_file is not None else ""
+        raise InputError(f"{where}{exc}") from None

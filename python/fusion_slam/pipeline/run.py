@@ -19,11 +19,7 @@ from fusion_slam.eval import MapAccuracy, Relations, read_relations
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.io.carmen import monotone_stamps
 from fusion_slam.latency import LatencyEstimate, estimate_scan_latency
-from fusion_slam.pipeline.config_file import (
-    config_from_contents,
-    explicit_fields,
-    load_config_file,
-)
+from fusion_slam.pipeline.config_file import build_config_with_file
 from fusion_slam.pipeline.diagnostics import DiagnosticsLog
 from fusion_slam.pipeline.errors import InputError
 from fusion_slam.pipeline.metrics import (
@@ -278,11 +274,14 @@ def run_pipeline(
             world, relations outside the log).
     """
     # the file is read once: the configuration and the latency rule must see the same file
-    contents = None if config_file is None else load_config_file(config_file)
-    explicit = explicit_fields(
-        method=method, particles=particles, seed=seed, threads=threads, overrides=overrides
+    config, contents = build_config_with_file(
+        config_file=config_file,
+        method=method,
+        particles=particles,
+        seed=seed,
+        threads=threads,
+        overrides=overrides,
     )
-    config = config_from_contents(contents, explicit, source=config_file)
     label = method or config.method
     if isinstance(relations, (str, os.PathLike)):
         relations = load_relations(relations)
