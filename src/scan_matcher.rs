@@ -59,13 +59,16 @@ pub fn match_scan(
     let mut best_pose = initial;
     let mut best = evaluate_robot_pose(model, grid, scan, laser_offset, &initial);
     let mut evaluations = 1u32;
+    // `max_evaluations` counts every move tried, skipped or not, so the cap ends a match
+    // where it always did and the matches do not depend on the skipping below.
+    let mut moves_tried = 1u32;
     let mut lstep = params.linear_step;
     let mut astep = params.angular_step;
     let mut halvings = 0u32;
-    // The move that reached `best_pose`: its opposite leads back to the pose it came from,
-    // whose score is known to be lower, so it is not evaluated again.
+    // The move that reached `best_pose`: its opposite leads back to the pose it came from
+    // (up to rounding), whose score is known to be lower, so it is not evaluated again.
     let mut arrived_by: Option<usize> = None;
-    while halvings < params.iterations && evaluations < params.max_evaluations {
+    while halvings < params.iterations && moves_tried < params.max_evaluations {
         // In opposite pairs: move `i` undoes move `i ^ 1`.
         let moves = [
             (lstep, 0.0, 0.0),
@@ -77,6 +80,7 @@ pub fn match_scan(
         ];
         let mut improved: Option<(usize, Pose2, BeamEvaluation)> = None;
         for (i, (dx, dy, dt)) in moves.into_iter().enumerate() {
+            moves_tried += 1;
             if arrived_by.is_some_and(|a| a ^ 1 == i) {
                 continue;
             }
@@ -158,7 +162,8 @@ mod tests {
         (grid, model, params, scan)
     }
 
-    /// The hill climb as the module documentation states it, every move evaluated.
+    /// The hill climb as the module documentation states it, every move evaluated, the cap
+    /// checked before each round of six moves; `(pose, score, evaluations, moves made)`.
     fn plain_hill_climb(
         model: &BeamModel,
         grid: &OccupancyGrid,
@@ -168,46 +173,63 @@ mod tests {
     ) -> (Pose2, f64, u32, u32) {
         let eval = |p: &Pose2| evaluate_robot_pose(model, grid, scan, &Pose2::IDENTITY, p).score;
         let (mut pose, mut score, mut evaluations, mut moves) = (start, eval(&start), 1, 0);
-        let (mut l, mut a) = (params.linear_step, params.angular_step);
-        for _ in 0..params.iterations {
-            loop {
-                let mut next: Option<(Pose2, f64)> = None;
-                for (dx, dy, dt) in [(l, 0., 0.), (-l, 0., 0.), (0., l, 0.), (0., -l, 0.)]
-                    .into_iter()
-                    .chain([(0., 0., a), (0., 0., -a)])
-                {
-                    let c = Pose2::new(pose.x + dx, pose.y + dy, pose.theta + dt);
-                    let s = eval(&c);
-                    evaluations += 1;
-                    if s > next.map_or(score, |(_, b)| b) {
-                        next = Some((c, s));
-                    }
+        let (mut l, mut a, mut halvings) = (params.linear_step, params.angular_step, 0);
+        while halvings < params.iterations && evaluations < params.max_evaluations {
+            let mut next: Option<(Pose2, f64)> = None;
+            for (dx, dy, dt) in [(l, 0., 0.), (-l, 0., 0.), (0., l, 0.), (0., -l, 0.)]
+                .into_iter()
+                .chain([(0., 0., a), (0., 0., -a)])
+            {
+                let c = Pose2::new(pose.x + dx, pose.y + dy, pose.theta + dt);
+                let s = eval(&c);
+                evaluations += 1;
+                if s > next.map_or(score, |(_, b)| b) {
+                    next = Some((c, s));
                 }
-                let Some((p, s)) = next else { break };
-                (pose, score) = (p, s);
-                moves += 1;
             }
-            (l, a) = (l * 0.5, a * 0.5);
+            match next {
+                Some((p, s)) => {
+                    (pose, score) = (p, s);
+                    moves += 1;
+                }
+                None => (l, a, halvings) = (l * 0.5, a * 0.5, halvings + 1),
+            }
         }
         (pose, score, evaluations, moves)
     }
 
     #[test]
     fn skipping_the_way_back_changes_nothing_but_the_work() {
-        let (grid, model, params, scan) = setup();
-        for (dx, dy, dt) in [(0.12, -0.05, 0.06), (-0.1, 0.08, -0.04), (0.0, 0.15, 0.0)] {
-            let start = Pose2::new(TRUTH.x + dx, TRUTH.y + dy, TRUTH.theta + dt);
-            let m = match_scan(&model, &grid, &scan, &Pose2::IDENTITY, start, &params);
-            let (pose, score, evaluations, moves) =
-                plain_hill_climb(&model, &grid, &scan, start, &params);
-            assert_eq!(
-                (m.pose, m.evaluation.score),
-                (pose, score),
-                "from {start:?}"
-            );
-            // one evaluation fewer after every move made
-            assert!(moves > 0);
-            assert_eq!(m.evaluations + moves, evaluations);
+        let (grid, model, mut params, scan) = setup();
+        let starts = [
+            (0.12, -0.05, 0.06),
+            (-0.1, 0.08, -0.04),
+            (0.0, 0.15, 0.0),
+            (0.3, 0.2, 0.1),
+        ];
+        // 400: the cap never binds; the small caps end the climbs early, mid-descent
+        for cap in [400, 100, 60, 40, 30, 13] {
+            params.max_evaluations = cap;
+            for (dx, dy, dt) in starts {
+                let start = Pose2::new(TRUTH.x + dx, TRUTH.y + dy, TRUTH.theta + dt);
+                let m = match_scan(&model, &grid, &scan, &Pose2::IDENTITY, start, &params);
+                let (pose, score, evaluations, moves) =
+                    plain_hill_climb(&model, &grid, &scan, start, &params);
+                assert_eq!(
+                    (m.pose, m.evaluation.score),
+                    (pose, score),
+                    "cap {cap}, {start:?}"
+                );
+                // one evaluation fewer after every move made, but for a last move that the
+                // cap ends the climb after
+                assert!(moves > 0);
+                let saved = evaluations - m.evaluations;
+                if cap == 400 {
+                    assert_eq!(saved, moves, "{start:?}");
+                } else {
+                    assert!(saved == moves || saved + 1 == moves, "cap {cap}, {start:?}");
+                }
+            }
         }
     }
 
