@@ -22,6 +22,9 @@ def test_wrap_angle() -> None:
     # (-pi, pi], like the Rust core's wrap_angle
     assert wrap_angle(math.pi) == math.pi and wrap_angle(-math.pi) == math.pi
     assert wrap_angle(-math.pi + 1e-9) == pytest.approx(-math.pi + 1e-9)
+    just_over = np.nextafter(math.pi, 4.0)  # rounds to a full turn inside the modulo
+    assert -math.pi < wrap_angle(just_over) <= math.pi
+    assert -math.pi < wrap_angle(np.array([just_over]))[0] <= math.pi
     assert isinstance(wrap_angle(0.5), float)
     np.testing.assert_allclose(
         wrap_angle(np.array([0.0, 2 * math.pi, -7.0])), [0, 0, -7 + 2 * math.pi]

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 from _shared_data import radish_file
+from fusion_slam.eval._geometry import wrap_angle
 from fusion_slam.io.carmen import (
     FLASER_RANGE_MAX,
     flaser_laser_spec,
@@ -160,6 +161,25 @@ def test_robotlaser1_negative_increment(tmp_path: Path) -> None:
     assert (x, y) == pytest.approx((0.2, 0.0), abs=1e-6)
     assert abs(math.remainder(yaw - math.pi, 2 * math.pi)) < 1e-6
     assert scan.stamp == pytest.approx(123.456)
+
+
+@pytest.mark.parametrize(("start", "step"), [(-math.pi, 1.0), (math.pi, -1.0), (3 * math.pi, 1.0)])
+def test_robotlaser1_start_angle_keeps_its_sweep_in_the_circle(
+    tmp_path: Path, start: float, step: float
+) -> None:
+    count = 360
+    increment = step * 2 * math.pi / count
+    line = (
+        f"ROBOTLASER1 0 {start!r} {2 * math.pi - abs(increment)!r} {increment!r} 10 0.01 0 "
+        f"{count} " + " ".join(["1.0"] * count) + " 0 0 0 0 0 0 0 0 0 0 0 0 1.0 host 1.0\n"
+    )
+    path = tmp_path / "circle.clf"
+    path.write_text(line)
+    (scan,) = read_carmen(path).scans
+    # by hand: the sweep starts at -pi going up, or at +pi going down (3 pi is -pi)
+    expected = -math.pi if step > 0 else math.pi
+    assert scan.laser.angle_min == pytest.approx(expected, abs=1e-12)
+    assert -math.pi - 1e-9 <= scan.laser.angle_max <= math.pi + 1e-9
 
 
 def test_full_circle_any_count(tmp_path: Path) -> None:
@@ -344,7 +364,7 @@ def test_write_corrected_round_trip(tmp_path: Path) -> None:
     again = read_carmen(out)
     assert again.scan_stamps() == pytest.approx(stamps, abs=1e-6)
     expected = poses.copy()
-    expected[:, 2] = np.mod(expected[:, 2] + np.pi, 2 * np.pi) - np.pi
+    expected[:, 2] = wrap_angle(expected[:, 2])
     assert again.scan_odometry() == pytest.approx(expected, abs=1e-6)
     for a, b in zip(again.scans, log.scans, strict=True):
         np.testing.assert_allclose(a.ranges, b.ranges, atol=1e-3)

@@ -27,8 +27,10 @@ def wrap_angle(angle: float) -> float: ...
 def wrap_angle(angle: np.ndarray) -> np.ndarray: ...
 def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
     """Wrap angles (radians) into ``(-pi, pi]``, as the Rust core does. Scalars in, scalar
-    out. The package's one wrap in Python."""
-    wrapped = np.pi - np.mod(np.pi - np.asarray(angle, dtype=np.float64), 2.0 * np.pi)
+    out. The package's one angle wrap in Python."""
+    turns = np.mod(np.pi - np.asarray(angle, dtype=np.float64), 2.0 * np.pi)
+    # np.mod rounds a value a few ulps under 0 (an angle just above pi) up to exactly 2 pi
+    wrapped = np.pi - np.where(turns >= 2.0 * np.pi, 0.0, turns)
     if np.ndim(wrapped) == 0:
         return float(wrapped)
     return wrapped

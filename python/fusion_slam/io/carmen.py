@@ -328,7 +328,7 @@ class _Parser:
         try:
             spec = self._same_laser(
                 LaserSpec(
-                    angle_min=float(wrap_angle(start_angle)),
+                    angle_min=_start_angle(start_angle, resolution),
                     angle_increment=resolution,
                     count=count,
                     range_min=0.0,
@@ -354,7 +354,7 @@ class _Parser:
             == (spec.angle_min, spec.angle_increment, spec.count, spec.range_max)
             and abs(last.offset[0] - spec.offset[0]) <= 1e-4
             and abs(last.offset[1] - spec.offset[1]) <= 1e-4
-            and abs(math.remainder(last.offset[2] - spec.offset[2], 2.0 * math.pi)) <= 1e-4
+            and abs(wrap_angle(last.offset[2] - spec.offset[2])) <= 1e-4
         ):
             return last
         self._robotlaser_spec = spec
@@ -616,10 +616,17 @@ def _attach_truth(scans: list[LaserScanRecord], truepos: np.ndarray) -> list[Las
     ]
 
 
+def _start_angle(start: float, increment: float) -> float:
+    """A laser's first beam angle, wrapped so that the beams sweep from it into the circle:
+    into ``[-pi, pi)`` when the angles grow (a start of -pi stays -pi), into ``(-pi, pi]``
+    when they shrink (an upside-down laser starting at +pi stays at +pi)."""
+    return float(wrap_angle(start)) if increment < 0 else -float(wrap_angle(-start))
+
+
 def _truth_by_stamp(truepos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """TRUEPOS rows sorted by stamp, one per stamp: of lines with the same stamp the last in
-    the file wins (as a repeated odometry stamp does for the scan latency), with one warning
-    when they disagree, since the true pose at that instant is then ambiguous."""
+    the file wins, with one warning when they disagree, since the true pose at that instant
+    is then ambiguous."""
     order = np.argsort(truepos[:, 0], kind="stable")
     rows = truepos[order]
     last_of_stamp = np.append(rows[1:, 0] != rows[:-1, 0], True)
