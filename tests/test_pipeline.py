@@ -115,6 +115,12 @@ def test_config_file_reads_exponent_floats_without_a_dot(tmp_path):
     assert build_config(config_file=f).linear_update == 0.1
 
 
+def test_config_file_path_the_os_refuses_is_an_input_error():
+    # open() raises a bare ValueError for a NUL in the path; the user sees one line naming it
+    with pytest.raises(InputError, match="null"):
+        build_config(config_file="bad\0name.yaml")
+
+
 def test_config_file_refuses_a_key_given_twice(tmp_path):
     # PyYAML would keep the last value silently; a config file's second `particles:` is more
     # likely a mistake than an override.

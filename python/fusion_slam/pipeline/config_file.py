@@ -198,8 +198,10 @@ def build_config_with_file(
         if value is not None:
             explicit[name] = value
     explicit.update(overrides or {})
-    contents = None if config_file is None else load_config_file(config_file)
+    contents = None
     try:
+        if config_file is not None:
+            contents = load_config_file(config_file)
         if contents is None:
             return SlamConfig.from_dict(explicit), None
         style, values = contents
