@@ -65,11 +65,12 @@ pub fn match_scan(
     let mut lstep = params.linear_step;
     let mut astep = params.angular_step;
     let mut halvings = 0u32;
-    // The move that reached `best_pose`: its opposite leads back to the pose it came from
-    // (up to rounding), whose score is known to be lower, so it is not evaluated again.
-    let mut arrived_by: Option<usize> = None;
+    // The pose `best_pose` was reached from. A move back to exactly that pose (the opposite
+    // of the last move, unless rounding in `(x + l) − l` says otherwise) would score what it
+    // scored before, lower than `best`, so it is not evaluated again. Only the exact pose is
+    // skipped: a pose one rounding step away can fall in another cell and score otherwise.
+    let mut came_from: Option<Pose2> = None;
     while halvings < params.iterations && moves_tried < params.max_evaluations {
-        // In opposite pairs: move `i` undoes move `i ^ 1`.
         let moves = [
             (lstep, 0.0, 0.0),
             (-lstep, 0.0, 0.0),
@@ -78,31 +79,30 @@ pub fn match_scan(
             (0.0, 0.0, astep),
             (0.0, 0.0, -astep),
         ];
-        let mut improved: Option<(usize, Pose2, BeamEvaluation)> = None;
-        for (i, (dx, dy, dt)) in moves.into_iter().enumerate() {
+        let mut improved: Option<(Pose2, BeamEvaluation)> = None;
+        for (dx, dy, dt) in moves {
             moves_tried += 1;
-            if arrived_by.is_some_and(|a| a ^ 1 == i) {
+            let candidate = Pose2::new(best_pose.x + dx, best_pose.y + dy, best_pose.theta + dt);
+            if came_from == Some(candidate) {
                 continue;
             }
-            let candidate = Pose2::new(best_pose.x + dx, best_pose.y + dy, best_pose.theta + dt);
             let ev = evaluate_robot_pose(model, grid, scan, laser_offset, &candidate);
             evaluations += 1;
-            let to_beat = improved.map_or(best.score, |(_, _, e)| e.score);
+            let to_beat = improved.map_or(best.score, |(_, e)| e.score);
             if ev.score > to_beat {
-                improved = Some((i, candidate, ev));
+                improved = Some((candidate, ev));
             }
         }
         match improved {
-            Some((i, p, ev)) => {
+            Some((p, ev)) => {
+                came_from = Some(best_pose);
                 best_pose = p;
                 best = ev;
-                arrived_by = Some(i);
             }
             None => {
                 lstep *= 0.5;
                 astep *= 0.5;
                 halvings += 1;
-                arrived_by = None;
             }
         }
     }
@@ -220,14 +220,13 @@ mod tests {
                     (pose, score),
                     "cap {cap}, {start:?}"
                 );
-                // one evaluation fewer after every move made, but for a last move that the
-                // cap ends the climb after
+                // at most one evaluation fewer after each move made (none where rounding
+                // does not lead back exactly, or after a last move the cap ends the climb on)
                 assert!(moves > 0);
                 let saved = evaluations - m.evaluations;
+                assert!(saved <= moves, "cap {cap}, {start:?}");
                 if cap == 400 {
-                    assert_eq!(saved, moves, "{start:?}");
-                } else {
-                    assert!(saved == moves || saved + 1 == moves, "cap {cap}, {start:?}");
+                    assert!(saved * 2 > moves, "saved {saved} of {moves}, {start:?}");
                 }
             }
         }
