@@ -4,12 +4,13 @@ On a log with long loops (aces) one run's error depends on which lineage survive
 loops close, so a single seed is a draw, not a measurement. This runs ``fusion-slam run`` once
 per (method, seed), two processes at a time by default (one filter thread each), and reports
 every seed's mean translational relation error with the mean, median, worst and the number of
-seeds at or under a target. Two more columns split the error by how far apart the related
-times are: under 5 s (the local accuracy) and 60 s or more (the loop closures), each the
-mean over the seeds. The last two are the particles' position spread (``Diagnostics.
-position_spread_m``): averaged over each run's processed scans, and at the second times of
-the relations 60 s or more apart (how wide the cloud was when a loop had to close), each then
-averaged over the seeds.
+seeds at or under a target; with several methods, each against the first, seed by seed (the
+mean paired difference and its standard error). Two more columns split the error by how far
+apart the related times are: under 5 s (the local accuracy) and 60 s or more (the loop
+closures), each the mean over the seeds. The last two are the particles' position spread
+(``Diagnostics.position_spread_m``): averaged over each run's processed scans, and at the
+second times of the relations 60 s or more apart (how wide the cloud was when a loop had to
+close), each then averaged over the seeds.
 
 Usage (from the repository root; about 30 s per aces run and 60 s per intel run on one core):
 
@@ -131,6 +132,27 @@ def spread_table(results: dict[str, dict[int, RunError]], target: float) -> str:
     return "\n".join(lines)
 
 
+def paired_lines(results: dict[str, dict[int, RunError]]) -> list[str]:
+    """Each method after the first against the first, seed by seed: the mean of the paired
+    differences of the mean error (this one − the first) with its standard error, and the
+    seeds where this one is lower. Empty with one method or fewer than two seeds."""
+    methods = list(results)
+    lines = []
+    for other in methods[1:]:
+        seeds = sorted(set(results[methods[0]]) & set(results[other]))
+        if len(seeds) < 2:
+            continue
+        diff = [results[other][s].all - results[methods[0]][s].all for s in seeds]
+        se = statistics.stdev(diff) / math.sqrt(len(diff))
+        lower = sum(d < 0 for d in diff)
+        lines.append(
+            f"{other} − {methods[0]}, paired over {len(seeds)} seeds: "
+            f"{statistics.fmean(diff):+.4f} ± {se:.4f} m (standard error); "
+            f"{other} lower on {lower} of {len(seeds)}"
+        )
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     """Runs the seeds; prints (and optionally writes) the markdown table."""
     parser = bench_parser(__doc__)
@@ -200,6 +222,9 @@ def main(argv: list[str] | None = None) -> int:
         f"{args.log}, {args.particles} particles, seed{'s' * (len(seeds) > 1)} {named} "
         f"({len(seeds)}), {settings}\n\n" + spread_table(results, args.target)
     )
+    paired = paired_lines(results)
+    if paired:
+        text += "\n\n" + "\n".join(paired)
     publish(text, args.markdown)
     return 0
 
