@@ -18,7 +18,8 @@ pub struct MatcherParams {
     pub iterations: u32,
     /// Matches scoring at or below this count as failed (GMapping `minimumScore`).
     pub min_score: f64,
-    /// Safety cap on pose evaluations per match.
+    /// Safety cap on the poses one match tries: every candidate counts, including a move
+    /// back to the previous pose that is skipped because its score is known.
     pub max_evaluations: u32,
 }
 
@@ -29,7 +30,7 @@ pub struct MatchResult {
     pub pose: Pose2,
     /// Evaluation of the scan at `pose`.
     pub evaluation: BeamEvaluation,
-    /// Pose evaluations spent.
+    /// Poses actually evaluated (a skipped move back is not counted).
     pub evaluations: u32,
     /// Whether the score exceeded `min_score`.
     pub converged: bool,
