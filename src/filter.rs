@@ -787,7 +787,6 @@ impl SlamFilter {
     }
 }
 
-/// A length for a message: two decimals, or three significant digits when huge.
 /// Tiles `grid` would hold after a scan reaching `reach` metres around `pose`; `None` when
 /// the pose is not finite or the scan would reach beyond the cell index range.
 fn tiles_after_scan(grid: &OccupancyGrid, pose: &Pose2, reach: f64) -> Option<u64> {
@@ -809,6 +808,7 @@ fn tiles_after_scan(grid: &OccupancyGrid, pose: &Pose2, reach: f64) -> Option<u6
     }))
 }
 
+/// A length for a message: two decimals, or three significant digits when huge.
 fn metres(v: f64) -> String {
     if v.abs() < 1e6 {
         format!("{v:.2}")
