@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import math
+import os
 import shutil
 import subprocess
 import sys
@@ -12,6 +14,7 @@ import numpy as np
 import pytest
 import yaml
 
+from _room import cast, room_segments
 from fusion_slam.cli import main
 from fusion_slam.eval import evaluate_relations, read_relations
 from fusion_slam.io import read_carmen, read_tum
@@ -394,6 +397,66 @@ def test_route_waypoints_for_a_world_without_a_route(capsys, tmp_path):
     assert "ATE RMSE" in out
     code, _, err = _run(capsys, *args, "--route", "1,0;north", "--out", str(tmp_path / "c"))
     assert code == 2 and "waypoints 'x,y;x,y;...'" in err
+
+
+# -- CARMEN logs written here ---------------------------------------------------------------
+
+
+def _room_lines(scans: int, *, truepos: bool = False, scan_delay: float = 0.0) -> list[str]:
+    """A CARMEN log of a robot driving 5 cm per step through tests/_room.py's room: an ODOM
+    line (and with ``truepos`` a TRUEPOS line, the same pose) at 100 + 0.2 i s, then a 180-beam
+    FLASER line of exact ranges, stamped ``scan_delay`` s later."""
+    segs = room_segments()
+    angles = -math.pi / 2 + np.arange(180) * (math.pi / 180)
+    lines = []
+    for i in range(scans):
+        x, y, t = 1.0 + 0.05 * i, 2.5, 100.0 + 0.2 * i
+        pose = f"{x:.6f} {y:.6f} 0.000000"
+        lines.append(f"ODOM {pose} 0 0 0 {t:.6f} host {t:.6f}")
+        if truepos:
+            lines.append(f"TRUEPOS {pose} {pose} {t:.6f} host {t:.6f}")
+        ranges = " ".join(f"{r:.3f}" for r in cast(segs, x, y, angles))
+        ts = t + scan_delay
+        lines.append(f"FLASER 180 {ranges} {pose} {pose} {ts:.6f} host {ts:.6f}")
+    return lines
+
+
+def _room_log(path: Path, scans: int = 20, **kwargs) -> Path:
+    path.write_text("\n".join(_room_lines(scans, **kwargs)) + "\n")
+    return path
+
+
+_FAST = ("--particles", "2", "--threads", "1", "-q", "--no-figure", "--scan-latency", "0")
+
+
+def test_outputs_are_written_when_stdout_is_closed(tmp_path):
+    # `fusion-slam run LOG | head -1`: the reader may go away before anything is printed.
+    log = _room_log(tmp_path / "room.clf", 20)
+    truth = tmp_path / "truth.tum"  # the log's own poses, in TUM: stamp x y z qx qy qz qw
+    truth.write_text(
+        "".join(f"{100 + 0.2 * i:.6f} {1 + 0.05 * i} 2.5 0 0 0 0 1\n" for i in range(20))
+    )
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "fusion_slam"]
+    for argv in (
+        ["run", str(log), *_FAST, "--out", str(out)],
+        ["eval", str(log), "--truth", str(truth), "--json", str(tmp_path / "e.json")],
+    ):
+        reader, writer = os.pipe()
+        os.close(reader)  # gone before the first line
+        try:
+            done = subprocess.run(
+                command + argv, stdout=writer, stderr=subprocess.PIPE, text=True, timeout=120
+            )
+        finally:
+            os.close(writer)
+        assert done.returncode == 1, done.stderr  # the rest of stdout is lost, nothing else
+        assert "Traceback" not in done.stderr and "error" not in done.stderr, done.stderr
+    stamps, _ = read_tum(out / "trajectory.tum")
+    assert stamps.size == 20
+    summary = json.loads((out / "summary.json").read_text())
+    assert {"trajectory.tum", "odometry.tum", "map.pgm", "summary.json"} <= set(summary["files"])
+    assert json.loads((tmp_path / "e.json").read_text())["poses"] == 20
 
 
 # -- user mistakes ---------------------------------------------------------------------------

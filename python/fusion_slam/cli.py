@@ -496,6 +496,19 @@ def _write(
         raise InputError(f"cannot write the outputs into {out}: {exc.strerror or exc}") from None
 
 
+def _write_before_printing(
+    result: PipelineResult, out: Path, *, figure: bool, files: Sequence[str] | None = None
+) -> tuple[dict[str, Path], InputError | None]:
+    """:func:`_write`, for a command that prints its results afterwards: the files come first,
+    so that a reader that stops early (``| head -1``, a broken stdout) cannot stop them being
+    written; a failed write is returned, to be raised once the results are printed, so that a
+    full disk does not hide them either."""
+    try:
+        return _write(result, out, figure=figure, files=files), None
+    except InputError as exc:
+        return {}, exc
+
+
 # -- commands --------------------------------------------------------------------------------
 
 
@@ -510,6 +523,9 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     kwargs = _pipeline_kwargs(args)
     result = run_pipeline(source, method="fusion", **kwargs)
     out = Path(args.out)
+    files, write_error = _write_before_printing(
+        result, out, figure=not args.no_figure, files=DEMO_FILES
+    )
     ate, odo = result.metrics.ate, result.odometry_metrics.ate
     print(
         f"{DEMO_WORLD}: fusion filter, {result.config.particles} particles, "
@@ -533,8 +549,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         f"compute time: {result.wall_time_s:.1f} s for {result.processed_scans} processed scans "
         f"({number(result.ms_per_processed_scan, 1)} ms each); simulation {simulated:.1f} s"
     )
-    # Written after the figures are printed, so a full disk does not hide the results.
-    files = _write(result, out, figure=not args.no_figure, files=DEMO_FILES)
+    if write_error is not None:
+        raise write_error
     names = ", ".join(sorted(p.name for p in files.values()))
     print(f"wrote {names} in {out.resolve()}")
     return 0
@@ -548,8 +564,10 @@ def _cmd_run(args: argparse.Namespace) -> int:
         args.input, method=args.method, relations=args.relations, **_pipeline_kwargs(args)
     )
     out = Path(args.out)
-    _print_run(result)  # before writing, so a full disk does not hide the results
-    _write(result, out, figure=not args.no_figure)
+    _, write_error = _write_before_printing(result, out, figure=not args.no_figure)
+    _print_run(result)
+    if write_error is not None:
+        raise write_error
     print(f"outputs in {out}")
     return 0
 
@@ -624,8 +642,9 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         truth_stamps=truth_stamps,
         align=args.align,
     )
-    print(f"{args.trajectory}: {stamps.size} poses")
-    print(format_table(("metric", "value"), metric_rows(metrics)))
+    # The file before the table (a reader that stops early must not stop it being written),
+    # a failed write raised after it (a full disk must not hide the table).
+    write_error = None
     if args.json:
         data = {"trajectory": args.trajectory, "poses": int(stamps.size), **metrics_dict(metrics)}
         try:
@@ -633,7 +652,11 @@ def _cmd_eval(args: argparse.Namespace) -> int:
                 json.dumps(jsonable(data), indent=2, allow_nan=False) + "\n", encoding="utf-8"
             )
         except OSError as exc:
-            raise InputError(f"cannot write {args.json}: {exc.strerror or exc}") from None
+            write_error = InputError(f"cannot write {args.json}: {exc.strerror or exc}")
+    print(f"{args.trajectory}: {stamps.size} poses")
+    print(format_table(("metric", "value"), metric_rows(metrics)))
+    if write_error is not None:
+        raise write_error
     return 0
 
 
@@ -672,7 +695,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 130
         except BrokenPipeError:
             # The reader went away (e.g. `| head`): stop quietly, and keep Python's exit-time
-            # flush of stdout from failing again.
+            # flush of stdout from failing again. The commands write their files before they
+            # print, so what is lost is only the rest of stdout (hence the exit code 1).
             devnull = os.open(os.devnull, os.O_WRONLY)
             os.dup2(devnull, sys.stdout.fileno())
             return 1
