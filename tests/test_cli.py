@@ -459,6 +459,21 @@ def test_outputs_are_written_when_stdout_is_closed(tmp_path):
     assert json.loads((tmp_path / "e.json").read_text())["poses"] == 20
 
 
+def test_a_scan_just_after_the_last_truepos_keeps_the_ground_truth(capsys, tmp_path):
+    # Each FLASER 0.1 ms after its TRUEPOS: the last scan lies just outside the TRUEPOS span.
+    log = _room_log(tmp_path / "truth.clf", 20, truepos=True, scan_delay=1e-4)
+    out = tmp_path / "out"
+    code, stdout, err = _run(capsys, "run", str(log), *_FAST, "--out", str(out))
+    assert code == 0 and err == "", err
+    assert "ATE RMSE" in stdout
+    stamps, poses = read_tum(out / "truth.tum")
+    assert stamps.size == 20
+    # the robot drives 5 cm per 0.2 s along y = 2.5: the true pose at each scan's stamp
+    expected_x = 1.0 + 0.05 * np.arange(20) + 0.25 * 1e-4
+    np.testing.assert_allclose(poses[:, 0], expected_x, atol=1e-6)
+    np.testing.assert_allclose(poses[:, 1:], [[2.5, 0.0]] * 20, atol=1e-6)
+
+
 # -- user mistakes ---------------------------------------------------------------------------
 
 

@@ -93,9 +93,34 @@ def test_param_offset_and_truepos(tmp_path: Path) -> None:
     assert log.scans[0].laser.count == 3
     assert math.degrees(log.scans[0].laser.angle_max) == pytest.approx(90.0)
     assert log.scans[0].truth == pytest.approx((1.5, 3.0, 0.5))
-    assert log.scans[1].truth is None  # after the last TRUEPOS: no extrapolation
+    assert log.scans[1].truth is None  # 1 s after the last TRUEPOS: too far to extrapolate
     assert log.truepos is not None and log.truepos.shape == (2, 4)
     assert log.skipped == {"#": 1, "SOMETHING_NEW": 1}
+
+
+def test_truepos_is_extrapolated_a_little_beyond_its_ends(tmp_path: Path) -> None:
+    # A logger stopped just after a scan leaves that scan after the last TRUEPOS line. Scans
+    # within 0.1 s of an end get the pose on the end segment's line (here the robot moves
+    # 1 m/s and turns 0.2 rad/s, or crosses ±pi); scans further out get none.
+    path = tmp_path / "ends.clf"
+    step = 2 * math.pi - 6.2  # from 3.1 to -3.1 rad, across pi
+    path.write_text(
+        "TRUEPOS 1.0 0.0 0.0 0 0 0 10.0 host 0\n"
+        "TRUEPOS 2.0 0.0 0.2 0 0 0 11.0 host 0\n"
+        "TRUEPOS 3.0 0.0 3.1 0 0 0 12.0 host 0\n"
+        "TRUEPOS 4.0 0.0 -3.1 0 0 0 13.0 host 0\n"
+        + "".join(
+            flaser_line([1.0, 2.0, 3.0], (0.0, 0.0, 0.0), t)
+            for t in (9.85, 9.95, 10.5, 13.0001, 13.1, 13.2)
+        )
+    )
+    truth = [s.truth for s in read_carmen(path).scans]
+    assert truth[0] is None  # 0.15 s before the first TRUEPOS
+    assert truth[1] == pytest.approx((0.95, 0.0, -0.01))
+    assert truth[2] == pytest.approx((1.5, 0.0, 0.1))
+    assert truth[3] == pytest.approx((4.0001, 0.0, -3.1 + 0.0001 * step))
+    assert truth[4] == pytest.approx((4.1, 0.0, -3.1 + 0.1 * step))
+    assert truth[5] is None  # 0.2 s after the last
 
 
 def test_truepos_with_a_repeated_stamp_uses_the_last_line(tmp_path: Path) -> None:

@@ -86,6 +86,7 @@ from fusion_slam.laser import LaserSpec
 
 __all__ = [
     "FLASER_RANGE_MAX",
+    "TRUEPOS_EXTRAPOLATION_S",
     "ODOMETRY_MODES",
     "CarmenLog",
     "read_carmen",
@@ -97,6 +98,10 @@ __all__ = [
 
 FLASER_RANGE_MAX = 50.0
 """Default ``range_max`` (metres) of FLASER scans: readings at or above it are no-return."""
+
+TRUEPOS_EXTRAPOLATION_S = 0.1
+"""Seconds a scan may lie before the first or after the last ``TRUEPOS`` line and still get a
+true pose, extrapolated along the first or last TRUEPOS segment (see :func:`read_carmen`)."""
 
 OnError = Literal["raise", "skip"]
 OdometryMode = Literal["auto", "interpolate", "as_logged"]
@@ -474,7 +479,12 @@ def read_carmen(
     Returns:
         The scans in file order with stamps as written (see the module docs about intel's
         out-of-order stamps). When the log has TRUEPOS lines, each scan's ``truth`` is the
-        TRUEPOS pose interpolated at its stamp (``None`` outside the TRUEPOS time span).
+        TRUEPOS pose interpolated at its stamp; a scan at most :data:`TRUEPOS_EXTRAPOLATION_S`
+        (0.1 s) before the first or after the last TRUEPOS line gets the pose extrapolated
+        along the first or last two (a logger stopped between a scan and the next TRUEPOS
+        line leaves one such scan; 0.1 s is the bag reader's allowance for odometry too, and
+        in 0.1 s a robot accelerating at 1 m/s² strays 5 mm from the extrapolated line); a
+        scan further out gets ``None``.
         Of TRUEPOS lines with the same stamp the last in the file is used (a warning says
         how many disagreed with it); :attr:`CarmenLog.truepos` keeps every line.
     """
@@ -603,7 +613,20 @@ def _attach_truth(scans: list[LaserScanRecord], truepos: np.ndarray) -> list[Las
     stamps, poses = _truth_by_stamp(truepos)
     scan_stamps = np.array([s.stamp for s in scans])
     at_scans = interpolate_poses(stamps, poses, scan_stamps)
-    inside = (scan_stamps >= stamps[0]) & (scan_stamps <= stamps[-1])
+    if stamps.size >= 2:
+        # Near an end, along the end segment: the end pose held (interpolate_poses) would be
+        # off by the robot's speed times the gap.
+        for end, (a, b) in (
+            (scan_stamps < stamps[0], (0, 1)),
+            (scan_stamps > stamps[-1], (-2, -1)),
+        ):
+            f = (scan_stamps[end] - stamps[a]) / (stamps[b] - stamps[a])
+            step = poses[b] - poses[a]
+            step[2] = wrap_angle(step[2])
+            at_scans[end] = poses[a] + f[:, None] * step
+            at_scans[end, 2] = wrap_angle(at_scans[end, 2])
+    margin = TRUEPOS_EXTRAPOLATION_S if stamps.size >= 2 else 0.0  # one line: no direction
+    inside = (scan_stamps >= stamps[0] - margin) & (scan_stamps <= stamps[-1] + margin)
     return [
         LaserScanRecord(
             stamp=s.stamp,

@@ -8,7 +8,8 @@
 - a directory, or a file ending in ``.bag``, ``.db3`` or ``.mcap`` — a ROS 1 / ROS 2 bag
   (needs the ``bags`` extra);
 - anything else — a CARMEN log, plain, gzip or bzip2 (detected from the content). When the log
-  has ``TRUEPOS`` lines covering every scan, those are the ground truth.
+  has ``TRUEPOS`` lines covering every scan (to within 0.1 s at the ends, see
+  :func:`fusion_slam.io.read_carmen`), those are the ground truth.
 """
 
 from __future__ import annotations
@@ -106,6 +107,8 @@ def _odometry_table(scans: list[LaserScanRecord]) -> np.ndarray:
 def _truth_of(scans: list[LaserScanRecord]) -> np.ndarray | None:
     """The true pose of every scan, or ``None`` (with a warning when only some have one:
     ATE, RPE and the run's initial pose need all of them)."""
+    from fusion_slam.io.carmen import TRUEPOS_EXTRAPOLATION_S
+
     covered = [i for i, s in enumerate(scans) if s.truth is not None]
     if scans and len(covered) == len(scans):
         return np.array([s.truth for s in scans], dtype=np.float64).reshape(-1, 3)
@@ -114,7 +117,8 @@ def _truth_of(scans: list[LaserScanRecord]) -> np.ndarray | None:
         warnings.warn(
             f"ground truth (TRUEPOS) covers {len(covered)} of {len(scans)} scans, those from "
             f"{first:.3f} to {last:.3f} s; it needs to cover every scan, so none is used "
-            "(the scans outside the TRUEPOS stamps have no true pose to compare with)",
+            f"(a scan more than {TRUEPOS_EXTRAPOLATION_S:g} s outside the TRUEPOS stamps has "
+            "no true pose to compare with)",
             UserWarning,
             stacklevel=3,
         )
