@@ -474,6 +474,49 @@ def test_a_scan_just_after_the_last_truepos_keeps_the_ground_truth(capsys, tmp_p
     np.testing.assert_allclose(poses[:, 1:], [[2.5, 0.0]] * 20, atol=1e-6)
 
 
+def test_skip_bad_lines_in_run_compare_and_eval(capsys, tmp_path):
+    lines = _room_lines(20)
+    bad = {5: lines[5].replace(" 2.500000 ", " 2.5x0000 ", 1), 11: lines[11][:40]}  # 2 FLASER
+    assert all(lines[i].startswith("FLASER") for i in bad)
+    log = tmp_path / "bad.clf"
+    log.write_text("\n".join(bad.get(i, ln) for i, ln in enumerate(lines)) + "\n")
+    truth = tmp_path / "truth.tum"
+    truth.write_text(
+        "".join(f"{100 + 0.2 * i:.6f} {1 + 0.05 * i} 2.5 0 0 0 0 1\n" for i in range(20))
+    )
+    code, _, err = _run(capsys, "run", str(log), *_FAST, "--out", str(tmp_path / "no"))
+    _assert_one_line_error(code, err)
+    assert "bad.clf:6: malformed FLASER line" in err
+    kept = 20 - 2
+    out = tmp_path / "run"
+    code, _, err = _run(capsys, "run", str(log), *_FAST, "--out", str(out), "--skip-bad-lines")
+    assert code == 0, err
+    assert err.strip() == f"fusion-slam: warning: {log}: skipped 2 malformed line(s)"
+    assert read_tum(out / "trajectory.tum")[0].size == kept
+    description = json.loads((out / "summary.json").read_text())["input_description"]
+    assert "2 malformed line(s) skipped" in description
+    code, _, err = _run(
+        capsys, "compare", str(log), "--methods", "gmapping", *_FAST, "--skip-bad-lines",
+        "--out", str(tmp_path / "cmp"),
+    )  # fmt: skip
+    assert code == 0, err
+    assert read_tum(tmp_path / "cmp" / "gmapping" / "trajectory.tum")[0].size == kept
+    argv = ["eval", str(log), "--truth", str(truth), "--json", str(tmp_path / "e.json")]
+    code, _, err = _run(capsys, *argv)
+    _assert_one_line_error(code, err)
+    code, stdout, err = _run(capsys, *argv, "--odometry", str(log), "--skip-bad-lines")
+    assert code == 0, err
+    assert f"{log}: {kept} poses" in stdout
+    assert "skipped 2 malformed line(s)" in err
+    # A cut-off last line is skipped with or without the option.
+    cut = tmp_path / "cut.clf"
+    cut.write_text("\n".join(lines) + "\n" + lines[-1][:100])  # line 41 of 2 x 20 + 1
+    code, _, err = _run(capsys, "run", str(cut), *_FAST, "--out", str(tmp_path / "cut"))
+    assert code == 0, err
+    assert "cut.clf:41: the last line" in err and "cut short" in err
+    assert read_tum(tmp_path / "cut" / "trajectory.tum")[0].size == 20
+
+
 # -- user mistakes ---------------------------------------------------------------------------
 
 
@@ -634,6 +677,7 @@ def test_help_is_complete(capsys):
         "--quiet",
         "--progress",
         "--duration",
+        "--skip-bad-lines",
     ):
         assert option in out, option
 

@@ -338,6 +338,25 @@ def test_malformed_line_raises_with_location(tmp_path: Path, line: str, message:
         read_carmen(path)
 
 
+@pytest.mark.parametrize("on_error", ["raise", "skip"])
+def test_a_cut_short_last_line_is_skipped_whatever_on_error(tmp_path: Path, on_error) -> None:
+    # A logger killed mid-write leaves half a line and no newline after it.
+    lines = [flaser_line([1.0, 2.0, 3.0], (0.1 * i, 0, 0), 10.0 + i) for i in range(5)]
+    cut = tmp_path / "cut.clf"
+    cut.write_text("".join(lines) + lines[0][: len(lines[0]) // 2])
+    with pytest.warns(UserWarning, match=r"cut\.clf:6: the last line.*cut short"):
+        log = read_carmen(cut, on_error=on_error)
+    assert [s.stamp for s in log.scans] == [10.0, 11.0, 12.0, 13.0, 14.0]
+    assert log.skipped == {"truncated": 1}
+    with pytest.warns(UserWarning, match="cut short"):
+        assert len(list(iter_carmen_scans(cut))) == 5
+    # The same half line with a newline after it is a malformed line, not a cut-off end.
+    ended = tmp_path / "ended.clf"
+    ended.write_text("".join(lines) + lines[0][: len(lines[0]) // 2] + "\n")
+    with pytest.raises(ValueError, match=r"ended\.clf:6: malformed FLASER line"):
+        read_carmen(ended)
+
+
 def test_a_cut_short_compressed_log_is_an_error_or_keeps_what_was_read(tmp_path: Path) -> None:
     text = "".join(f"FLASER 3 1 2 3 {i} 0 0 {i} 0 0 {i}.0 h 0\n" for i in range(20000))
     data = gzip.compress(text.encode())

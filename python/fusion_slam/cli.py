@@ -286,6 +286,15 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
     g.add_argument("--no-figure", action="store_true", help="do not draw the PNG figure(s)")
 
 
+def _add_carmen_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--skip-bad-lines",
+        action="store_true",
+        help="skip a CARMEN log's malformed lines, with a warning counting them, instead of "
+        "stopping at the first (a cut-off last line with no newline is always skipped)",
+    )
+
+
 def _add_run_options(
     p: argparse.ArgumentParser, *, particles_default: int | None, takes_input: bool
 ) -> None:
@@ -293,6 +302,7 @@ def _add_run_options(
     _add_filter_options(p, particles_default=particles_default)
     if takes_input:
         _add_truth_options(p)
+        _add_carmen_options(p)
     _add_output_options(p, ".")
     _add_advanced_options(p, bag_options=takes_input)
 
@@ -395,6 +405,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="CARMEN log whose odometry moves a pose to a relation's time when no pose is "
         "within 0.1 s (default: the trajectory's own log, or the trajectory itself for TUM)",
     )
+    _add_carmen_options(ev)
     ev.add_argument("--json", metavar="FILE", help="also write the metrics as JSON")
     ev.add_argument(
         "-q", "--quiet", action="store_true", help="accepted for symmetry; eval prints no notes"
@@ -442,6 +453,7 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "odom_topic": getattr(args, "odom_topic", None),
         "base_frame": getattr(args, "base_frame", None),
         "carmen_odometry": getattr(args, "carmen_odometry", "auto"),
+        "carmen_on_error": _carmen_on_error(args),
         "scan_latency": getattr(args, "scan_latency", "auto"),
         "progress": _progress_wanted(args),
     }
@@ -465,7 +477,13 @@ def _open_input(spec: str, args: argparse.Namespace) -> Source:
         odom_topic=getattr(args, "odom_topic", None),
         base_frame=getattr(args, "base_frame", None),
         carmen_odometry=getattr(args, "carmen_odometry", "auto"),
+        carmen_on_error=_carmen_on_error(args),
     )
+
+
+def _carmen_on_error(args: argparse.Namespace) -> str:
+    """``read_carmen``'s ``on_error`` for ``--skip-bad-lines``."""
+    return "skip" if getattr(args, "skip_bad_lines", False) else "raise"
 
 
 def _check_out_dir(out: Path) -> None:
@@ -623,11 +641,14 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     if not args.relations and not args.truth:
         raise InputError("eval needs --relations FILE and/or --truth FILE.tum")
     relations = load_relations(args.relations) if args.relations else None
-    stamps, poses, odometry = read_trajectory_file(args.trajectory)
+    on_error = _carmen_on_error(args)
+    stamps, poses, odometry = read_trajectory_file(args.trajectory, carmen_on_error=on_error)
     if args.odometry:
         # A CARMEN log's poses as its lines carry them (what the relations metric expects).
         mode = "auto" if is_bag_path(Path(args.odometry)) else "as_logged"
-        odometry = open_source(args.odometry, carmen_odometry=mode).odometry
+        odometry = open_source(
+            args.odometry, carmen_odometry=mode, carmen_on_error=on_error
+        ).odometry
     elif odometry is None:
         odometry = np.column_stack([stamps, poses])
     truth = truth_stamps = None

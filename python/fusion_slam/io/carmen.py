@@ -59,7 +59,11 @@ decrease). :attr:`CarmenLog.interpolated_odometry` counts the scans changed;
 
 **Malformed lines** (too few numbers, non-numbers, a non-finite pose or stamp) raise
 :class:`ValueError` naming the file and line. With ``on_error="skip"`` they are skipped instead,
-counted in ``skipped["malformed"]`` and reported with one :class:`UserWarning`.
+counted in ``skipped["malformed"]`` and reported with one :class:`UserWarning`. A malformed
+*last* line with no newline after it is a log cut short mid-write (a logger killed): whatever
+``on_error`` says, it is skipped with a :class:`UserWarning` and counted in
+``skipped["truncated"]``, and the lines before it are kept, as for a cut-short compressed
+stream.
 
 The Intel Research Lab and ACES logs this was checked on come from the Freiburg SLAM evaluation
 pages (originally the Radish repository), CC-BY 3.0.
@@ -120,7 +124,8 @@ class CarmenLog:
         truepos: TRUEPOS lines, shape (n, 4): ipc stamp s, true x m, y m, theta rad; ``None``
             when the log has none.
         params: every PARAM line, name → value text (the last one wins).
-        skipped: lines not used, by message name (``"#"`` for comments, ``"malformed"``).
+        skipped: lines not used, by message name (``"#"`` for comments, ``"malformed"``,
+            ``"truncated"`` for a cut-short last line).
         interpolated_odometry: scans whose odometry was interpolated at their stamp between
             the ODOM readings around them (see the module docs); 0 with ``"as_logged"``.
     """
@@ -229,6 +234,16 @@ class _Parser:
                 try:
                     message = handler(self, tokens)
                 except _MalformedLine as exc:
+                    if not line.endswith("\n"):  # only the last line can lack one
+                        self._count("truncated")
+                        warnings.warn(
+                            f"{self.path}:{lineno}: the last line, a malformed {name} line "
+                            f"with no newline after it, was cut short (a logger stopped "
+                            f"mid-write?) and is skipped: {exc}",
+                            UserWarning,
+                            stacklevel=3,
+                        )
+                        continue
                     if self.on_error == "raise":
                         raise ValueError(
                             f"{self.path}:{lineno}: malformed {name} line: {exc}"
@@ -470,7 +485,9 @@ def read_carmen(
             are no-return. The default, 50 m, turns the codes 81.83/81.91/50.0 into no-return.
         on_error: ``"raise"`` (default) raises :class:`ValueError` naming file and line on the
             first malformed line; ``"skip"`` skips such lines, counts them in
-            ``skipped["malformed"]`` and warns once.
+            ``skipped["malformed"]`` and warns once. Either way a malformed last line with no
+            newline after it (a log cut short) is skipped with a warning and counted in
+            ``skipped["truncated"]``.
         odometry: ``"interpolate"`` gives each scan the odometry at its own stamp, interpolated
             between the ODOM readings around it, where the log allows; ``"as_logged"`` keeps
             the scan line's odometry triple as written; ``"auto"`` (default) interpolates when

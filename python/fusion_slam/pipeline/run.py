@@ -238,6 +238,7 @@ def run_pipeline(
     scan_topic: str | None = None,
     odom_topic: str | None = None,
     carmen_odometry: str = "auto",
+    carmen_on_error: str = "raise",
     base_frame: str | None = None,
     scan_latency: float | str = "auto",
     progress: bool = False,
@@ -264,6 +265,9 @@ def run_pipeline(
         base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only one).
         carmen_odometry: a CARMEN log's scan odometry: ``auto``, ``interpolate`` or
             ``as_logged`` (see :func:`fusion_slam.io.read_carmen`).
+        carmen_on_error: ``raise`` (a malformed line of a CARMEN log is an error) or
+            ``skip`` (such lines are skipped, and counted in a warning and in the source's
+            description).
         scan_latency: seconds between a scan's acquisition and its stamp, or ``"auto"``
             (the config file's value if it has one, else :func:`resolve_scan_latency`); an
             ``overrides`` entry wins over both. The run's ``config.scan_latency``.
@@ -295,6 +299,7 @@ def run_pipeline(
             odom_topic=odom_topic,
             carmen_odometry=carmen_odometry,
             base_frame=base_frame,
+            carmen_on_error=carmen_on_error,
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part

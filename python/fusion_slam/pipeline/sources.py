@@ -125,7 +125,7 @@ def _truth_of(scans: list[LaserScanRecord]) -> np.ndarray | None:
     return None
 
 
-def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
+def _open_carmen(path: Path, name: str, odometry: str = "auto", on_error: str = "raise") -> Source:
     from fusion_slam.io._compressed import compression_of
     from fusion_slam.io.carmen import ODOMETRY_MODES, read_carmen
 
@@ -134,8 +134,10 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
         raise InputError(
             f"CARMEN odometry must be one of {', '.join(ODOMETRY_MODES)}, got {odometry!r}"
         )
+    if on_error not in ("raise", "skip"):
+        raise InputError(f"CARMEN on_error must be 'raise' or 'skip', got {on_error!r}")
     try:
-        log = read_carmen(path, odometry=odometry)  # type: ignore[arg-type]
+        log = read_carmen(path, odometry=odometry, on_error=on_error)  # type: ignore[arg-type]
     except UnicodeDecodeError:
         raise InputError(f"{name}: not a CARMEN log (binary content)") from None
     except (EOFError, OSError, ValueError) as exc:
@@ -151,6 +153,10 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
     extra = f", {log.out_of_order_scans} out-of-order stamps" if log.out_of_order_scans else ""
     if log.interpolated_odometry:
         extra += f", odometry interpolated at {log.interpolated_odometry} scan stamps"
+    if log.skipped.get("malformed"):
+        extra += f", {log.skipped['malformed']} malformed line(s) skipped"
+    if log.skipped.get("truncated"):
+        extra += ", its cut-short last line skipped"
     return Source(
         name=name,
         kind="carmen",
@@ -280,6 +286,7 @@ def open_source(
     odom_topic: str | None = None,
     carmen_odometry: str = "auto",
     base_frame: str | None = None,
+    carmen_on_error: str = "raise",
 ) -> Source:
     """Read or simulate an input (see the module docs).
 
@@ -295,6 +302,8 @@ def open_source(
             of ``odom``); bags only.
         carmen_odometry: ``auto``, ``interpolate`` or ``as_logged``: the scans' odometry in a
             CARMEN log (see :func:`fusion_slam.io.read_carmen`); CARMEN logs only.
+        carmen_on_error: ``raise`` (stop at a malformed line) or ``skip`` (skip and count
+            such lines, see :func:`fusion_slam.io.read_carmen`); CARMEN logs only.
 
     Raises:
         InputError: missing file, unreadable or wrong format, unknown world, no scans.
@@ -319,10 +328,14 @@ def open_source(
             "CARMEN log, a ROS 1 .bag, a ROS 2 bag directory or sim:WORLD"
         )
     if is_bag_path(path):
-        _warn_ignored({"carmen_odometry": carmen_odometry != "auto"}, "CARMEN", spec)
+        carmen_options = {
+            "carmen_odometry": carmen_odometry != "auto",
+            "carmen_on_error": carmen_on_error != "raise",
+        }
+        _warn_ignored(carmen_options, "CARMEN", spec)
         return _open_bag(path, spec, scan_topic, odom_topic, base_frame)
     _warn_ignored(bag_options, "bag", spec)
-    return _open_carmen(path, spec, carmen_odometry)
+    return _open_carmen(path, spec, carmen_odometry, carmen_on_error)
 
 
 def is_bag_path(path: Path) -> bool:

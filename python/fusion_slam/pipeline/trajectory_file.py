@@ -34,13 +34,14 @@ def read_tum_file(
 
 
 def read_trajectory_file(
-    path: str | os.PathLike[str],
+    path: str | os.PathLike[str], *, carmen_on_error: str = "raise"
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
     """Read a trajectory to score: a TUM file, or a CARMEN log (its scans' poses exactly as
     written: the raw odometry of a raw log, the corrected poses of a ``corrected.clf``).
 
     The format is told by the first non-comment line: a message name (``FLASER``, ``PARAM``…)
-    means CARMEN, a number means TUM.
+    means CARMEN, a number means TUM. ``carmen_on_error="skip"`` skips a CARMEN log's
+    malformed lines (see :func:`fusion_slam.io.read_carmen`).
 
     Returns:
         ``(stamps s (n,), poses (n, 3), odometry (n, 4) or None)``: for a CARMEN log the
@@ -65,7 +66,9 @@ def read_trajectory_file(
         raise InputError(f"cannot read {path}: {exc}") from None
     if first[:1].isalpha():
         try:
-            source = open_source(str(file), carmen_odometry="as_logged")
+            source = open_source(
+                str(file), carmen_odometry="as_logged", carmen_on_error=carmen_on_error
+            )
         except InputError as exc:
             raise InputError(
                 f"{exc}; a trajectory to score is a TUM file (lines of "
