@@ -247,8 +247,9 @@ def test_quiet_hides_notes_but_not_warnings(capsys, tmp_path):
     code, stdout, err = _run(capsys, *argv)
     assert code == 0, err
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("fusion-slam: warning: "), err
+    assert len(lines) == 2 and all(ln.startswith("fusion-slam: warning: ") for ln in lines), err
     assert "--scan-topic" in lines[0] or "scan_topic" in lines[0], err
+    assert "corrected.clf is not written" in lines[1], err  # a 360° fan
     assert "ATE RMSE" in stdout
 
 
@@ -426,6 +427,27 @@ def _room_log(path: Path, scans: int = 20, **kwargs) -> Path:
     return path
 
 
+def _room_robotlaser_log(path: Path, fov_deg: float, res_deg: float, scans: int = 20) -> Path:
+    """:func:`_room_lines`' drive seen by a ROBOTLASER1 laser at the robot's origin, a fan of
+    ``fov_deg`` centred ahead; its angles printed with %f, six decimals, as CARMEN's logger
+    does."""
+    segs = room_segments()
+    start, res = math.radians(-fov_deg / 2), math.radians(res_deg)
+    count = round(fov_deg / res_deg) + 1
+    lines = []
+    for i in range(scans):
+        x, y, t = 1.0 + 0.05 * i, 2.5, 100.0 + 0.2 * i
+        pose = f"{x:.6f} {y:.6f} 0.000000"
+        ranges = " ".join(f"{r:.3f}" for r in cast(segs, x, y, start + np.arange(count) * res))
+        lines.append(f"ODOM {pose} 0 0 0 {t:.6f} host {t:.6f}")
+        lines.append(
+            f"ROBOTLASER1 0 {start:f} {math.radians(fov_deg):f} {res:f} 30 0.01 0 {count} "
+            f"{ranges} 0 {pose} {pose} 0 0 0.5 0.3 0.2 {t:.6f} host {t:.6f}"
+        )
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
 _FAST = ("--particles", "2", "--threads", "1", "-q", "--no-figure", "--scan-latency", "0")
 
 
@@ -515,6 +537,39 @@ def test_skip_bad_lines_in_run_compare_and_eval(capsys, tmp_path):
     assert code == 0, err
     assert "cut.clf:41: the last line" in err and "cut short" in err
     assert read_tum(tmp_path / "cut" / "trajectory.tum")[0].size == 20
+
+
+def test_a_robotlaser1_180_degree_fan_as_printed_gets_a_corrected_log(capsys, tmp_path):
+    # 361 beams at 0.5°, printed 0.008727 rad (pi/360 = 0.0087266...): FLASER's 361-beam fan.
+    log = _room_robotlaser_log(tmp_path / "rl1.clf", 180.0, 0.5)
+    out = tmp_path / "out"
+    code, _, err = _run(capsys, "run", str(log), *_FAST, "--out", str(out))
+    assert code == 0 and err == "", err
+    corrected = read_carmen(out / "corrected.clf")
+    assert [s.stamp for s in corrected.scans] == [100.0 + 0.2 * i for i in range(20)]
+    original = read_carmen(log).scans[0].laser
+    assert corrected.scans[0].laser.count == original.count == 361
+    # the FLASER reader's beam angles are the printed ones, to the print's precision
+    np.testing.assert_allclose(corrected.scans[0].laser.angles(), original.angles(), atol=2e-4)
+
+
+def test_a_missing_corrected_log_is_explained_once(capsys, tmp_path):
+    log = _room_robotlaser_log(tmp_path / "rl1_270.clf", 270.0, 0.5)  # no FLASER fan
+    code, _, err = _run(capsys, "run", str(log), *_FAST, "--out", str(tmp_path / "run"))
+    assert code == 0, err
+    assert not (tmp_path / "run" / "corrected.clf").exists()
+    assert err.strip() == (
+        "fusion-slam: warning: corrected.clf is not written: a FLASER line carries only a "
+        "180° fan from -90° (541 beams at 0.3333° steps), and these scans' 541 beams start at "
+        "-135.0000° with 0.5000° steps"
+    )
+    code, _, err = _run(
+        capsys, "compare", str(log), "--methods", "rbpf,gmapping", *_FAST,
+        "--out", str(tmp_path / "cmp"),
+    )  # fmt: skip
+    assert code == 0, err
+    assert err.count("corrected.clf is not written") == 1, err
+    assert not any((tmp_path / "cmp" / m / "corrected.clf").exists() for m in ("rbpf", "gmapping"))
 
 
 # -- user mistakes ---------------------------------------------------------------------------

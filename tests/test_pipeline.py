@@ -373,8 +373,9 @@ def test_sim_run_has_ground_truth_metrics(sim_run, tmp_path):
     assert acc is not None and acc.recall is not None
     assert 0.0 <= acc.precision <= 1.0 and acc.distance is not None
     assert r.true_grid is not None and r.true_grid.resolution == pytest.approx(0.05)
-    files = write_outputs(r, tmp_path, figure=False)
-    assert "truth" in files
+    with pytest.warns(UserWarning, match="corrected.clf is not written: .* 360 beams"):
+        files = write_outputs(r, tmp_path, figure=False)  # the LDS-01's 360° fan
+    assert "truth" in files and "corrected" not in files
     summary = json.loads(files["summary"].read_text())
     for key in ("ate", "odometry_ate", "map_accuracy"):
         assert key in summary, key

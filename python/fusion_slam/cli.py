@@ -353,7 +353,8 @@ def build_parser() -> argparse.ArgumentParser:
         "run",
         help="run SLAM over a log, a bag or a simulated world",
         description="Runs one filter over INPUT and writes trajectory.tum, odometry.tum, "
-        "truth.tum (with ground truth), corrected.clf (for 180° FLASER scans), map.pgm + "
+        "truth.tum (with ground truth), corrected.clf (for scans in a 180° fan from -90°, "
+        "the one FLASER lines carry), map.pgm + "
         "map.yaml, map.png, "
         "diagnostics.csv and summary.json into --out; prints timing, memory and the metrics "
         "the ground truth allows (relations with --relations; ATE, RPE and map accuracy for "

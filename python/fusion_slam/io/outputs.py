@@ -6,7 +6,8 @@
 | ``odometry.tum`` | the raw odometry of every scan, from the same start pose |
 | ``truth.tum`` | the true pose of every scan (only with ground truth) |
 | ``corrected.clf`` | CARMEN log of the scans with the corrected poses (original stamps); |
-|  | only for a FLASER beam geometry (180° fans), the only one its FLASER lines can carry |
+|  | only for a FLASER beam geometry (180° fans), the only one its FLASER lines can carry; |
+|  | when it is not written a warning says why |
 | ``map.pgm``, ``map.yaml`` | the best particle's map, ROS map_server format |
 | ``map.png`` | the map with the estimated (and true, and odometry) trajectory |
 | ``diagnostics.csv`` | the filter's per-step diagnostics |
@@ -43,12 +44,32 @@ __all__ = [
 ]
 
 
+CARMEN_PRINTED_ANGLE_TOL = 5e-7 + 1e-12
+"""Radians a ROBOTLASER1 start angle or angular resolution may differ from the FLASER fan's
+and still be that fan: CARMEN's logger writes them with ``%f``, six decimals, so a printed
+angle is within half the last place, 5e-7 rad, of the laser's (0.5° prints as 0.008727, 3.5e-7
+from pi/360); 1e-12 more for the parsing. Over 361 beams that is at most 1.8e-4 rad at the
+last beam, less than the printed log itself can tell apart."""
+
+
 def flaser_geometry(laser: LaserSpec) -> bool:
-    """Whether a reader of FLASER lines would give these scans their true beam angles (see
+    """Whether a reader of FLASER lines would give these scans their beam angles, to within
+    what a CARMEN log prints (:data:`CARMEN_PRINTED_ANGLE_TOL`; see
     :func:`fusion_slam.io.carmen.flaser_laser_spec`)."""
     assumed = flaser_laser_spec(laser.count)
-    return math.isclose(laser.angle_min, assumed.angle_min, abs_tol=1e-9) and math.isclose(
-        laser.angle_increment, assumed.angle_increment, rel_tol=1e-9
+    tol = CARMEN_PRINTED_ANGLE_TOL
+    return math.isclose(laser.angle_min, assumed.angle_min, abs_tol=tol) and math.isclose(
+        laser.angle_increment, assumed.angle_increment, abs_tol=tol
+    )
+
+
+def _not_flaser_reason(laser: LaserSpec) -> str:
+    assumed = flaser_laser_spec(laser.count)
+    return (
+        f"a FLASER line carries only a 180° fan from -90° ({laser.count} beams at "
+        f"{math.degrees(assumed.angle_increment):.4f}° steps), and these scans' {laser.count} "
+        f"beams start at {math.degrees(laser.angle_min):.4f}° with "
+        f"{math.degrees(laser.angle_increment):.4f}° steps"
     )
 
 
@@ -208,6 +229,12 @@ def write_outputs(
             result.poses,
             result.source.scans,
             laser_offset=result.source.laser.offset,
+        )
+    elif "corrected" in wanted:
+        warnings.warn(
+            f"corrected.clf is not written: {_not_flaser_reason(result.source.laser)}",
+            UserWarning,
+            stacklevel=2,
         )
     empty_map = result.grid.data.size == 0
     if empty_map and wanted & {"map", "map_yaml", "figure"}:
