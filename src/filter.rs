@@ -421,10 +421,11 @@ impl SlamFilter {
         if most > MAX_TILES {
             let res = self.config.resolution;
             return Err(SlamError::input(format!(
-                "this step would grow the map to {most} tiles of {side} m, above the limit of \
-                 {MAX_TILES} (about {km:.1} km × {km:.1} km); the odometry moved {} m since \
-                 the last step and the longest range reading is {} m: check the odometry for a \
-                 jump and the ranges for bad values",
+                "this step would grow the map to {most} tiles of {side} m (resolution {res} m), \
+                 above the limit of {MAX_TILES} (about {km:.1} km × {km:.1} km at this \
+                 resolution); the odometry moved {} m since the last step and the longest range \
+                 reading is {} m: check the odometry for a jump, the ranges for bad values, and \
+                 whether the resolution is too fine for ranges this long",
                 metres(jump),
                 metres(longest),
                 side = TILE_SIDE as f64 * res,

@@ -116,6 +116,8 @@ def test_no_return_values_are_not_errors(slam):
         ({"particles": 2.5}, TypeError, "particles"),
         ({"resolution": 0.0}, ValueError, "resolution"),
         ({"resolution": -0.05}, ValueError, "resolution"),
+        ({"resolution": 1e-6}, ValueError, r"resolution must be at least 0\.0001 m .* got 1e-06"),
+        ({"resolution": 9.9e-5}, ValueError, "resolution must be at least"),
         ({"method": "ekf"}, ValueError, "method"),
         ({"resampler": "best"}, ValueError, "resampler"),
         ({"occ_threshold": 1.5}, ValueError, "occ_threshold"),

@@ -653,6 +653,25 @@ def test_user_mistakes_give_one_line(capsys, mistakes, argv):
     _assert_one_line_error(code, err)
 
 
+def test_a_resolution_too_fine_is_refused_naming_the_resolution(capsys, mistakes, tmp_path):
+    # 1 µm cells: the map would need 10^11 tiles for one scan; this used to blame the odometry.
+    root, log = mistakes
+    tiny = tmp_path / "tiny.yaml"
+    tiny.write_text("resolution: 1e-6\n")
+    for option in (["--config", str(tiny)], ["--set", "resolution=1e-6"]):
+        code, _, err = _run(capsys, "run", str(log), *_FAST, *option, "--out", str(tmp_path))
+        _assert_one_line_error(code, err)
+        assert "resolution must be at least 0.0001 m (0.1 mm), got 1e-06 m" in err
+        assert "odometry" not in err
+    # A fine but real resolution, 1 mm, still runs.
+    out = tmp_path / "mm"
+    code, _, err = _run(
+        capsys, "run", str(log), *_FAST, "--set", "resolution=0.001", "--out", str(out)
+    )
+    assert code == 0, err
+    assert json.loads((out / "summary.json").read_text())["config"]["resolution"] == 0.001
+
+
 def test_eval_of_prose_names_both_formats(capsys, mistakes):
     root, _ = mistakes
     code, _, err = _run(

@@ -28,6 +28,11 @@ _INT_MAX: dict[str, int] = {
     },
     "seed": 2**64 - 1,
 }
+# The finest map resolution, metres. Finer cells resolve nothing a laser rangefinder measures
+# (range precision is millimetres at best; 1 mm cells are plausible, micrometres are not), and
+# the map's tile limit (src/grid.rs, MAX_TILES) spans only about 6.5 m at 0.1 mm, so one scan
+# of a room would already exceed it, with an error that reads like an odometry jump.
+_MIN_RESOLUTION_M = 1e-4
 _METHODS = ("rbpf", "gmapping", "fusion")
 _RESAMPLERS = ("systematic", "residual", "multinomial")
 
@@ -56,7 +61,7 @@ class SlamConfig:
     """Worker threads for the particles; 0 = one per core. Results do not depend on it."""
 
     resolution: float = 0.05
-    """Map cell size, metres (> 0) [delta]."""
+    """Map cell size, metres (at least 1e-4: 0.1 mm) [delta]."""
     occ_threshold: float = 0.25
     """A cell is occupied when hits/visits exceeds this, in (0, 1) [occ_thresh]."""
     max_range: float = 0.0
@@ -211,6 +216,12 @@ class SlamConfig:
         for name in positive:
             if getattr(self, name) <= 0.0:
                 raise ValueError(f"SlamConfig.{name} must be > 0, got {getattr(self, name)}")
+        if self.resolution < _MIN_RESOLUTION_M:
+            raise ValueError(
+                f"SlamConfig.resolution must be at least {_MIN_RESOLUTION_M:g} m (0.1 mm), got "
+                f"{self.resolution:g} m: cells that fine resolve nothing a laser measures, and "
+                "the map's tile limit would be reached within metres"
+            )
         non_negative = (
             "max_range",
             "max_usable_range",
