@@ -100,6 +100,19 @@ def _positive_float(text: str) -> float:
     return value
 
 
+def _laser_offset(text: str) -> tuple[float, float, float]:
+    parts = text.split(",")
+    try:
+        values = [float(v) for v in parts]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(
+            f"expected X,Y,YAW (three numbers: metres, metres, radians), got {text!r}"
+        )
+    return (values[0], values[1], values[2])
+
+
 def _method_list(text: str) -> list[str]:
     methods = [m.strip() for m in text.split(",") if m.strip()]
     unknown = [m for m in methods if m not in METHODS]
@@ -264,6 +277,24 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
             "--base-frame",
             metavar="FRAME",
             help="a bag's robot frame for odometry from /tf (default: the only child of odom)",
+        )
+        g.add_argument(
+            "--odom-frame",
+            metavar="FRAME",
+            help="a bag's odometry frame on /tf (default: the parent of --base-frame, else odom)",
+        )
+        g.add_argument(
+            "--tf-topic",
+            metavar="TOPIC",
+            help="a bag's tf topic, e.g. /robot1/tf; its static transforms are on TOPIC_static "
+            "(default: /tf)",
+        )
+        g.add_argument(
+            "--laser-offset",
+            metavar="X,Y,YAW",
+            type=_laser_offset,
+            help="a bag's laser pose on the robot in metres and radians, instead of the one tf "
+            "gives (the laser taken as upright)",
         )
         g.add_argument(
             "--carmen-odometry",
@@ -441,6 +472,9 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "scan_topic": getattr(args, "scan_topic", None),
         "odom_topic": getattr(args, "odom_topic", None),
         "base_frame": getattr(args, "base_frame", None),
+        "odom_frame": getattr(args, "odom_frame", None),
+        "tf_topic": getattr(args, "tf_topic", None),
+        "laser_offset": getattr(args, "laser_offset", None),
         "carmen_odometry": getattr(args, "carmen_odometry", "auto"),
         "scan_latency": getattr(args, "scan_latency", "auto"),
         "progress": _progress_wanted(args),
@@ -464,6 +498,9 @@ def _open_input(spec: str, args: argparse.Namespace) -> Source:
         scan_topic=getattr(args, "scan_topic", None),
         odom_topic=getattr(args, "odom_topic", None),
         base_frame=getattr(args, "base_frame", None),
+        odom_frame=getattr(args, "odom_frame", None),
+        tf_topic=getattr(args, "tf_topic", None),
+        laser_offset=getattr(args, "laser_offset", None),
         carmen_odometry=getattr(args, "carmen_odometry", "auto"),
     )
 

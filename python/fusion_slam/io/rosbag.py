@@ -12,15 +12,24 @@ Choices:
   message was recorded in the bag.
 - **Scans outside the odometry's time span** by more than ``max_extrapolation`` seconds are
   dropped (counted in :attr:`BagLog.dropped_scans`); closer ones get the first/last pose.
-- **Laser mounting pose** is ``laser_offset`` when given, else the chain of transforms from the
-  base frame to the scan's ``frame_id`` (from ``/tf_static``, or a ``/tf`` transform other than
-  the odometry's, taken as constant at its first value), else zero; the source is reported in
-  :attr:`BagLog.laser_offset_source`.
-- Poses are projected on the plane (x, y, yaw); z, roll and pitch are ignored.
+- **Laser mounting pose** is ``laser_offset`` when given (the laser then taken as upright),
+  else the transform from the base frame to the scan's ``frame_id`` through the tf tree (from
+  ``/tf_static``, or a ``/tf`` transform other than the odometry's, taken as constant at its
+  first value), composed in 3-D (:mod:`fusion_slam.io._tf_tree`): a laser whose z axis points
+  down (a roll or pitch of 180°) is upside down, and its scans get reversed beam angles (a
+  negated ``angle_min`` and ``angle_increment``); one tilted more than 5° is refused. With no
+  transform for the laser's frame in the bag the offset is zero. A transform that exists but
+  cannot be joined to the robot's frame is an error, not a silent zero. The source is reported
+  in :attr:`BagLog.laser_offset_source`.
+- **tf** is read from ``/tf`` and ``/tf_static`` (``tf_topic`` and ``tf_topic + "_static"``
+  for a namespaced robot), as ``tf2_msgs/TFMessage`` or ROS 1's older ``tf/tfMessage``.
+- **Odometry** poses are projected on the plane (x, y, yaw); z, roll and pitch are ignored.
+  Messages with a non-finite pose are skipped and counted (:attr:`BagLog.skipped_odometry`).
 """
 
 from __future__ import annotations
 
+import math
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -30,7 +39,8 @@ from typing import Any, Literal
 
 import numpy as np
 
-from fusion_slam.eval._geometry import compose, interpolate_poses, yaw_from_quaternion
+from fusion_slam.eval._geometry import interpolate_poses, yaw_from_quaternion
+from fusion_slam.io._tf_tree import PlanarMount, Rigid3, mount_in_base
 from fusion_slam.io.records import LaserScanRecord
 from fusion_slam.laser import LaserSpec
 
@@ -38,7 +48,8 @@ __all__ = ["BagLog", "read_bag"]
 
 LASER_SCAN = "sensor_msgs/msg/LaserScan"
 ODOMETRY = "nav_msgs/msg/Odometry"
-TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+TF_MESSAGES = ("tf2_msgs/msg/TFMessage", "tf/msg/tfMessage")
+"""tf message types: tf2's, and the older ``tf/tfMessage`` of ROS 1 recordings (same fields)."""
 
 
 @dataclass
@@ -51,9 +62,11 @@ class BagLog:
         odometry: the odometry used, shape (n, 4): stamp s, x m, y m, theta rad, stamp order.
         scan_topic: the LaserScan topic read.
         odometry_source: e.g. ``"/odom (nav_msgs/msg/Odometry)"`` or ``"/tf odom -> base_link"``.
-        laser_offset_source: ``"argument"``, ``"tf base_link -> laser"`` or
-            ``"none found (zero)"``.
+        laser_offset_source: ``"argument"``, ``"tf base_link -> laser"`` (with
+            ``" (upside down)"`` for a reversed laser) or ``"none found (zero)"``.
         dropped_scans: scans dropped for lying outside the odometry's time span.
+        skipped_odometry: odometry messages (or odometry transforms) skipped for a
+            non-finite pose or stamp.
     """
 
     path: Path
@@ -63,6 +76,7 @@ class BagLog:
     odometry_source: str
     laser_offset_source: str
     dropped_scans: int
+    skipped_odometry: int = 0
 
 
 @contextmanager
@@ -123,8 +137,9 @@ def read_bag(
     scan_topic: str | None = None,
     odom_topic: str | None = None,
     odometry: Literal["auto", "topic", "tf"] = "auto",
-    odom_frame: str = "odom",
+    odom_frame: str | None = None,
     base_frame: str | None = None,
+    tf_topic: str = "/tf",
     laser_offset: tuple[float, float, float] | None = None,
     max_extrapolation: float = 0.1,
 ) -> BagLog:
@@ -135,25 +150,33 @@ def read_bag(
         scan_topic: the LaserScan topic; auto-detected when the bag has exactly one.
         odom_topic: the Odometry topic; auto-detected when the bag has exactly one.
         odometry: ``"topic"`` (nav_msgs/Odometry), ``"tf"`` (``odom_frame → base_frame`` on
-            ``/tf``) or ``"auto"`` (an Odometry topic if there is one, else tf).
-        odom_frame: the odometry frame's name for ``"tf"``.
+            ``tf_topic``) or ``"auto"`` (an Odometry topic if there is one, else tf).
+        odom_frame: the odometry frame's name for ``"tf"`` (``None``: the parent of
+            ``base_frame`` on tf when it has one, else ``odom``).
         base_frame: the robot's frame for ``"tf"``; auto-detected when ``odom_frame`` has a
-            single child on ``/tf``. With an Odometry topic, its ``child_frame_id``.
-        laser_offset: the laser's pose on the robot (x m, y m, yaw rad), overriding tf.
+            single child on tf. With an Odometry topic, its ``child_frame_id`` by default.
+        tf_topic: the tf topic; its static transforms are on ``tf_topic + "_static"``
+            (``"/robot1/tf"`` reads ``/robot1/tf_static`` too).
+        laser_offset: the laser's pose on the robot (x m, y m, yaw rad), overriding tf; the
+            laser is then taken as upright.
         max_extrapolation: seconds a scan may lie outside the odometry's span (else dropped).
 
     Raises:
         ImportError: ``rosbags`` is not installed.
-        ValueError: no or ambiguous LaserScan/odometry source, no usable messages.
+        ValueError: no or ambiguous LaserScan/odometry source, no usable messages, a laser
+            transform that cannot be joined to the robot's frame or is tilted.
     """
     any_reader, stores, get_typestore = _require_rosbags()
     if odometry not in ("auto", "topic", "tf"):
         raise ValueError(f"odometry must be 'auto', 'topic' or 'tf', got {odometry!r}")
     if not max_extrapolation >= 0:
         raise ValueError(f"max_extrapolation must be >= 0 seconds, got {max_extrapolation}")
+    if laser_offset is not None:
+        laser_offset = _checked_offset(laser_offset)
     bag_path = Path(path)
     if not bag_path.exists():
         raise FileNotFoundError(f"no bag at {bag_path}")
+    tf_static_topic = tf_topic + "_static"
 
     typestore = get_typestore(stores.LATEST)
     with _as_value_errors(bag_path), any_reader([bag_path], default_typestore=typestore) as reader:
@@ -170,19 +193,26 @@ def read_bag(
             odom_name = _pick("Odometry", by_type.get(ODOMETRY, []), odom_topic)
             if odom_name is None and odometry == "topic":
                 raise ValueError(f"{bag_path}: no nav_msgs/Odometry topic in the bag")
-        tf_topics = [t for t in by_type.get(TF_MESSAGE, []) if t in ("/tf", "/tf_static")]
-        if odom_name is None and "/tf" not in tf_topics:
+        all_tf = sorted({t for kind in TF_MESSAGES for t in by_type.get(kind, [])})
+        tf_topics = [t for t in all_tf if t in (tf_topic, tf_static_topic)]
+        if odom_name is None and tf_topic not in tf_topics:
             what = (
-                "no /tf topic" if odometry == "tf" else "neither a nav_msgs/Odometry topic nor /tf"
+                f"no {tf_topic} topic"
+                if odometry == "tf"
+                else f"neither a nav_msgs/Odometry topic nor {tf_topic}"
             )
-            raise ValueError(f"{bag_path}: no odometry: {what} in the bag")
+            others = f"; tf topics in the bag: {all_tf} (choose with tf_topic=, --tf-topic)"
+            raise ValueError(
+                f"{bag_path}: no odometry: {what} in the bag" + (others if all_tf else "")
+            )
         wanted = {scan_name, *tf_topics} | ({odom_name} if odom_name else set())
         connections = [c for c in reader.connections if c.topic in wanted]
         raw_scans: list[tuple[float, Any]] = []
         odom_rows: list[tuple[float, float, float, float]] = []
         odom_child: str | None = None
         dynamic: dict[tuple[str, str], list[tuple[float, float, float, float]]] = {}
-        static: dict[str, tuple[str, tuple[float, float, float]]] = {}
+        first_dynamic: dict[tuple[str, str], Rigid3] = {}
+        static: dict[str, tuple[str, Rigid3]] = {}
         for conn, recorded, rawdata in reader.messages(connections=connections):
             msg = reader.deserialize(rawdata, conn.msgtype)
             if conn.topic == scan_name:
@@ -196,42 +226,36 @@ def read_bag(
             else:
                 for tf in msg.transforms:
                     parent, child = _frame(tf.header.frame_id), _frame(tf.child_frame_id)
-                    planar = _planar(tf.transform.translation, tf.transform.rotation)
-                    if conn.topic == "/tf_static":
-                        static[child] = (parent, planar)
-                    else:
-                        dynamic.setdefault((parent, child), []).append(
-                            (_stamp(tf.header, recorded), *planar)
+                    if conn.topic == tf_static_topic:
+                        static[child] = (parent, _rigid(tf, bag_path))
+                        continue
+                    pair = (parent, child)
+                    dynamic.setdefault(pair, []).append(
+                        (
+                            _stamp(tf.header, recorded),
+                            *_planar(tf.transform.translation, tf.transform.rotation),
                         )
+                    )
+                    if pair not in first_dynamic:
+                        first_dynamic[pair] = _rigid(tf, bag_path)
 
     if not raw_scans:
         raise ValueError(f"{bag_path}: topic {scan_name} has no messages")
     if odom_name is not None:
         source = f"{odom_name} ({ODOMETRY})"
-        base = base_frame or odom_child
+        base = _frame(base_frame) if base_frame else odom_child
     else:
-        odom_frame = _frame(odom_frame)
-        children = sorted(child for parent, child in dynamic if parent == odom_frame)
-        if base_frame is not None:
-            base = _frame(base_frame)
-            if base not in children:
-                raise ValueError(
-                    f"{bag_path}: no /tf transform {odom_frame} -> {base}; "
-                    f"children of {odom_frame}: {children}"
-                )
-        elif len(children) == 1:
-            base = children[0]
-        else:
-            raise ValueError(
-                f"{bag_path}: cannot tell the robot frame among the children of {odom_frame!r} "
-                f"on /tf: {children}; pass base_frame= (--base-frame on the command line)"
-            )
+        odom_frame, base = _tf_odometry_frames(dynamic, odom_frame, base_frame, tf_topic, bag_path)
         odom_rows = dynamic[(odom_frame, base)]
-        source = f"/tf {odom_frame} -> {base}"
-    if not odom_rows:
-        raise ValueError(f"{bag_path}: the odometry source {source} has no messages")
+        source = f"{tf_topic} {odom_frame} -> {base}"
 
     odom = np.array(odom_rows, dtype=np.float64).reshape(-1, 4)
+    finite = np.isfinite(odom).all(axis=1)
+    skipped_odometry = int(np.count_nonzero(~finite))
+    odom = odom[finite]
+    if not odom.size:
+        detail = f" with a finite pose ({skipped_odometry} without)" if skipped_odometry else ""
+        raise ValueError(f"{bag_path}: the odometry source {source} has no messages{detail}")
     odom = odom[np.argsort(odom[:, 0], kind="stable")]
     raw_scans.sort(key=lambda item: item[0])
     stamps = np.array([s for s, _ in raw_scans])
@@ -241,31 +265,44 @@ def read_bag(
 
     # Mounting transforms: /tf_static, else a /tf transform (other than the odometry itself)
     # taken as constant at its first value.
-    mounts = {
-        child: (parent, (rows[0][1], rows[0][2], rows[0][3]))
-        for (parent, child), rows in dynamic.items()
+    parents = {
+        child: (parent, transform)
+        for (parent, child), transform in first_dynamic.items()
         if child != base
     }
-    mounts.update(static)
+    parents.update(static)
+    odometry_described = source if odom_name is not None else f"{source} on {tf_topic}"
 
     specs: dict[tuple[Any, ...], LaserSpec] = {}
-    offsets: dict[str, tuple[tuple[float, float, float], str]] = {}
+    mounts: dict[str, PlanarMount | None] = {}
     scans: list[LaserScanRecord] = []
     offset_source = "argument" if laser_offset is not None else ""
     for i, (stamp, msg) in enumerate(raw_scans):
         if not inside[i]:
             continue
         frame = _frame(msg.header.frame_id)
+        upside_down = False
         if laser_offset is not None:
-            offset = tuple(float(v) for v in laser_offset)
+            offset = laser_offset
         else:
-            if frame not in offsets:
-                offsets[frame] = _mount_offset(mounts, base, frame)
-            offset, offset_source = offsets[frame]
+            if frame not in mounts:
+                try:
+                    mounts[frame] = _laser_mount(parents, base, frame, odometry_described)
+                except ValueError as exc:
+                    raise ValueError(f"{bag_path}: {exc}") from None
+            mount = mounts[frame]
+            if mount is None:
+                offset, offset_source = (0.0, 0.0, 0.0), "none found (zero)"
+            else:
+                offset, offset_source = mount.offset, mount.description
+                upside_down = mount.upside_down
         ranges = np.asarray(msg.ranges, dtype=np.float32)
+        angle_min, increment = float(msg.angle_min), float(msg.angle_increment)
+        if upside_down:
+            angle_min, increment = -angle_min, -increment
         key = (
-            float(msg.angle_min),
-            float(msg.angle_increment),
+            angle_min,
+            increment,
             ranges.size,
             float(msg.range_min),
             float(msg.range_max),
@@ -291,29 +328,94 @@ def read_bag(
         odometry_source=source,
         laser_offset_source=offset_source or "none found (zero)",
         dropped_scans=int(np.count_nonzero(~inside)),
+        skipped_odometry=skipped_odometry,
     )
 
 
-def _mount_offset(
-    mounts: dict[str, tuple[str, tuple[float, float, float]]], base: str | None, frame: str
-) -> tuple[tuple[float, float, float], str]:
-    """The pose of ``frame`` in ``base`` through the mounting transforms, with a description."""
-    zero = (0.0, 0.0, 0.0)
-    if base is None or not frame:
-        return zero, "none found (zero)"
+def _checked_offset(offset: tuple[float, float, float]) -> tuple[float, float, float]:
+    try:
+        values = tuple(float(v) for v in offset)
+    except (TypeError, ValueError):
+        raise ValueError(f"laser_offset must be (x m, y m, yaw rad), got {offset!r}") from None
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise ValueError(
+            f"laser_offset must be three finite numbers (x m, y m, yaw rad), got {offset!r}"
+        )
+    return (values[0], values[1], values[2])
+
+
+def _rigid(tf: Any, bag_path: Path) -> Rigid3:
+    try:
+        return Rigid3.from_ros(tf.transform.translation, tf.transform.rotation)
+    except ValueError as exc:
+        raise ValueError(
+            f"{bag_path}: tf {tf.header.frame_id} -> {tf.child_frame_id}: {exc}"
+        ) from None
+
+
+def _tf_odometry_frames(
+    dynamic: dict[tuple[str, str], list[tuple[float, float, float, float]]],
+    odom_frame: str | None,
+    base_frame: str | None,
+    tf_topic: str,
+    bag_path: Path,
+) -> tuple[str, str]:
+    """The (odometry frame, robot frame) pair whose ``tf_topic`` transforms are the odometry."""
+    pairs = ", ".join(f"{p} -> {c}" for p, c in sorted(dynamic)) or "none"
+    base = _frame(base_frame) if base_frame else None
+    if odom_frame is not None:
+        odom = _frame(odom_frame)
+    elif base is not None and len({p for p, c in dynamic if c == base}) == 1:
+        odom = next(p for p, c in dynamic if c == base)
+    else:
+        odom = "odom"
+    children = sorted(c for p, c in dynamic if p == odom)
+    hint = "pass odom_frame= and base_frame= (--odom-frame, --base-frame)"
+    if not children:
+        raise ValueError(
+            f"{bag_path}: no {tf_topic} transform from the odometry frame {odom!r}; the "
+            f"{tf_topic} transforms are: {pairs}; {hint}"
+        )
+    if base is not None:
+        if base not in children:
+            raise ValueError(
+                f"{bag_path}: no {tf_topic} transform {odom} -> {base}; the {tf_topic} "
+                f"transforms are: {pairs}; {hint}"
+            )
+        return odom, base
+    if len(children) == 1:
+        return odom, children[0]
+    raise ValueError(
+        f"{bag_path}: cannot tell the robot frame among the children of {odom!r} on "
+        f"{tf_topic}: {children}; pass base_frame= (--base-frame on the command line)"
+    )
+
+
+def _laser_mount(
+    parents: dict[str, tuple[str, Rigid3]], base: str | None, frame: str, odometry: str
+) -> PlanarMount | None:
+    """The laser frame's mounting pose on the robot; ``None`` when the bag has no transform
+    for it at all (the offset is then zero, with a warning from the caller).
+
+    Raises:
+        ValueError: the laser frame has a transform that cannot be joined to the robot's
+            frame, the robot's frame is unknown, or the laser is tilted.
+    """
+    if not frame or (frame not in parents and frame != base):
+        return None
+    if base is None:
+        raise ValueError(
+            f"the laser frame {frame!r} has a mounting transform, but the robot's frame is "
+            f"unknown ({odometry} gives no child_frame_id): pass base_frame= (--base-frame) "
+            "or laser_offset= (--laser-offset X,Y,YAW)"
+        )
     if frame == base:
-        return zero, f"laser frame is the base frame {base}"
-    chain: list[tuple[float, float, float]] = []
-    current = frame
-    seen: set[str] = set()
-    while current != base:
-        if current in seen or current not in mounts:
-            return zero, "none found (zero)"
-        seen.add(current)
-        parent, planar = mounts[current]
-        chain.append(planar)
-        current = parent
-    pose = np.zeros(3)
-    for planar in reversed(chain):
-        pose = compose(pose, np.array(planar))
-    return (float(pose[0]), float(pose[1]), float(pose[2])), f"tf {base} -> {frame}"
+        return PlanarMount((0.0, 0.0, 0.0), False, f"laser frame is the base frame {base}")
+    mount = mount_in_base(frame, base, parents)
+    if mount is None:
+        raise ValueError(
+            f"the laser frame {frame!r} has a mounting transform, but the tf tree does not "
+            f"join it to the robot frame {base!r} (from {odometry}): pass base_frame= "
+            "(--base-frame) or laser_offset= (--laser-offset X,Y,YAW)"
+        )
+    return mount

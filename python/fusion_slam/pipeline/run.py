@@ -239,6 +239,9 @@ def run_pipeline(
     odom_topic: str | None = None,
     carmen_odometry: str = "auto",
     base_frame: str | None = None,
+    odom_frame: str | None = None,
+    tf_topic: str | None = None,
+    laser_offset: tuple[float, float, float] | None = None,
     scan_latency: float | str = "auto",
     progress: bool = False,
 ) -> PipelineResult:
@@ -262,6 +265,8 @@ def run_pipeline(
         sim_seed: the simulator's seed (``None`` = ``seed``, else 0).
         scan_topic, odom_topic: a bag's LaserScan and Odometry topics (``None``: the only one).
         base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only one).
+        odom_frame, tf_topic, laser_offset: a bag's odometry frame on tf, its tf topic and
+            the laser's pose on the robot (see :func:`~fusion_slam.pipeline.open_source`).
         carmen_odometry: a CARMEN log's scan odometry: ``auto``, ``interpolate`` or
             ``as_logged`` (see :func:`fusion_slam.io.read_carmen`).
         scan_latency: seconds between a scan's acquisition and its stamp, or ``"auto"``
@@ -295,6 +300,9 @@ def run_pipeline(
             odom_topic=odom_topic,
             carmen_odometry=carmen_odometry,
             base_frame=base_frame,
+            odom_frame=odom_frame,
+            tf_topic=tf_topic,
+            laser_offset=laser_offset,
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part

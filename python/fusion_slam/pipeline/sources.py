@@ -28,7 +28,15 @@ from fusion_slam.laser import LaserSpec
 from fusion_slam.latency import LatencyEstimate
 from fusion_slam.pipeline.errors import InputError
 
-__all__ = ["Source", "SourceKind", "open_source", "is_bag_path", "SIM_PREFIX", "BAG_SUFFIXES"]
+__all__ = [
+    "BagOptions",
+    "Source",
+    "SourceKind",
+    "open_source",
+    "is_bag_path",
+    "SIM_PREFIX",
+    "BAG_SUFFIXES",
+]
 
 SourceKind = Literal["carmen", "bag", "sim"]
 
@@ -36,6 +44,29 @@ SIM_PREFIX = "sim:"
 """Prefix of a simulator input, ``sim:WORLD``."""
 BAG_SUFFIXES = (".bag", ".db3", ".mcap")
 """File name endings read as ROS bags."""
+
+
+@dataclass(frozen=True)
+class BagOptions:
+    """How to read a ROS bag (see :func:`fusion_slam.io.read_bag`); ``None`` is the default.
+
+    Attributes:
+        scan_topic, odom_topic: the LaserScan and Odometry topics (the only one there is).
+        odom_frame, base_frame: the odometry and robot frames for odometry from tf.
+        tf_topic: the tf topic (``/tf``); its static transforms on ``tf_topic + "_static"``.
+        laser_offset: the laser's pose on the robot (x m, y m, yaw rad), overriding tf.
+    """
+
+    scan_topic: str | None = None
+    odom_topic: str | None = None
+    odom_frame: str | None = None
+    base_frame: str | None = None
+    tf_topic: str | None = None
+    laser_offset: tuple[float, float, float] | None = None
+
+    def given(self) -> dict[str, bool]:
+        """Which options were given, by name (for the warning on a non-bag input)."""
+        return {name: getattr(self, name) is not None for name in self.__dataclass_fields__}
 
 
 @dataclass
@@ -158,17 +189,19 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
     )
 
 
-def _open_bag(
-    path: Path,
-    name: str,
-    scan_topic: str | None,
-    odom_topic: str | None,
-    base_frame: str | None = None,
-) -> Source:
+def _open_bag(path: Path, name: str, options: BagOptions) -> Source:
     from fusion_slam.io.rosbag import read_bag
 
     try:
-        bag = read_bag(path, scan_topic=scan_topic, odom_topic=odom_topic, base_frame=base_frame)
+        bag = read_bag(
+            path,
+            scan_topic=options.scan_topic,
+            odom_topic=options.odom_topic,
+            odom_frame=options.odom_frame,
+            base_frame=options.base_frame,
+            tf_topic=options.tf_topic or "/tf",
+            laser_offset=options.laser_offset,
+        )
     except ImportError as exc:
         raise InputError(str(exc).splitlines()[0]) from None
     except (OSError, ValueError, KeyError) as exc:  # read_bag turns rosbags' errors to these
@@ -188,10 +221,18 @@ def _open_bag(
             UserWarning,
             stacklevel=3,
         )
-    if bag.laser_offset_source.startswith("none"):
+    if bag.skipped_odometry:
         warnings.warn(
-            f"{name}: no base -> laser transform found on /tf_static or /tf; the laser is taken "
-            "to sit at the robot's origin (zero offset)",
+            f"{name}: {bag.skipped_odometry} odometry message(s) from {bag.odometry_source} "
+            "have a non-finite pose or stamp and were skipped",
+            UserWarning,
+            stacklevel=3,
+        )
+    if bag.laser_offset_source.startswith("none"):
+        tf = options.tf_topic or "/tf"
+        warnings.warn(
+            f"{name}: no base -> laser transform found on {tf}_static or {tf}; the laser is "
+            "taken to sit at the robot's origin (zero offset; --laser-offset X,Y,YAW sets it)",
             UserWarning,
             stacklevel=3,
         )
@@ -276,6 +317,9 @@ def open_source(
     odom_topic: str | None = None,
     carmen_odometry: str = "auto",
     base_frame: str | None = None,
+    odom_frame: str | None = None,
+    tf_topic: str | None = None,
+    laser_offset: tuple[float, float, float] | None = None,
 ) -> Source:
     """Read or simulate an input (see the module docs).
 
@@ -289,17 +333,19 @@ def open_source(
             one there is); bags only.
         base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only child
             of ``odom``); bags only.
+        odom_frame: a bag's odometry frame on ``/tf`` (``None``: the parent of
+            ``base_frame``, else ``odom``); bags only.
+        tf_topic: a bag's tf topic (``None``: ``/tf``); bags only.
+        laser_offset: a bag's laser pose on the robot (x m, y m, yaw rad) instead of tf's;
+            bags only.
         carmen_odometry: ``auto``, ``interpolate`` or ``as_logged``: the scans' odometry in a
             CARMEN log (see :func:`fusion_slam.io.read_carmen`); CARMEN logs only.
 
     Raises:
         InputError: missing file, unreadable or wrong format, unknown world, no scans.
     """
-    bag_options = {
-        "scan_topic": scan_topic is not None,
-        "odom_topic": odom_topic is not None,
-        "base_frame": base_frame is not None,
-    }
+    bag = BagOptions(scan_topic, odom_topic, odom_frame, base_frame, tf_topic, laser_offset)
+    bag_options = bag.given()
     if spec.startswith(SIM_PREFIX):
         _warn_ignored(bag_options, "bag", spec)
         return _open_sim(
@@ -316,7 +362,7 @@ def open_source(
         )
     if is_bag_path(path):
         _warn_ignored({"carmen_odometry": carmen_odometry != "auto"}, "CARMEN", spec)
-        return _open_bag(path, spec, scan_topic, odom_topic, base_frame)
+        return _open_bag(path, spec, bag)
     _warn_ignored(bag_options, "bag", spec)
     return _open_carmen(path, spec, carmen_odometry)
 

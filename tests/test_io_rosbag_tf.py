@@ -1,0 +1,411 @@
+"""A bag's tf tree: upside-down and tilted lasers, other frame and topic names, ROS 1's
+``tf/tfMessage``, and odometry messages that cannot be used. Bags are written here with
+``rosbags``; the expected mounting poses are worked out by hand in each test."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytest.importorskip("rosbags", reason="rosbags not installed: pip install fusion-slam[bags]")
+
+from rosbags.rosbag1 import Writer as Writer1  # noqa: E402
+from rosbags.rosbag2 import Writer as Writer2  # noqa: E402
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore  # noqa: E402
+
+from fusion_slam.io._tf_tree import Rigid3, mount_in_base  # noqa: E402
+from fusion_slam.io.rosbag import read_bag  # noqa: E402
+
+SCAN = "sensor_msgs/msg/LaserScan"
+ODOM = "nav_msgs/msg/Odometry"
+TF2 = "tf2_msgs/msg/TFMessage"
+TF1 = "tf/msg/tfMessage"
+
+Quaternion = tuple[float, float, float, float]  # x, y, z, w
+
+
+def roll(a: float) -> Quaternion:
+    return (math.sin(a / 2), 0.0, 0.0, math.cos(a / 2))
+
+
+def pitch(a: float) -> Quaternion:
+    return (0.0, math.sin(a / 2), 0.0, math.cos(a / 2))
+
+
+def yaw(a: float) -> Quaternion:
+    return (0.0, 0.0, math.sin(a / 2), math.cos(a / 2))
+
+
+@dataclass
+class Mount:
+    parent: str
+    child: str
+    xyz: tuple[float, float, float]
+    q: Quaternion
+
+
+@dataclass
+class BagSpec:
+    ros1: bool = False
+    mounts: list[Mount] = field(default_factory=list)
+    odom_topic_child: str | None = None  # odometry on /odom with this child_frame_id
+    odom_tf: tuple[str, str] | None = None  # odometry as a tf transform parent -> child
+    tf_topic: str = "/tf"
+    tf_type: str = TF2
+    laser_frame: str = "laser"
+    nan_odometry_at: int | None = None  # index of an odometry message with a NaN x
+
+
+def odom_pose(stamp: float) -> tuple[float, float, float]:
+    return (0.5 * (stamp - 100.0), 0.0, 0.0)
+
+
+def write(path: Path, spec: BagSpec) -> None:
+    ts = get_typestore(Stores.ROS1_NOETIC if spec.ros1 else Stores.ROS2_HUMBLE)
+    fields = "geometry_msgs/TransformStamped[] transforms"
+    if spec.tf_type not in ts.types:
+        ts.register(get_types_from_msg(fields, spec.tf_type))
+    t = ts.types
+
+    def header(stamp: float, frame: str) -> Any:
+        sec = int(stamp)
+        time = t["builtin_interfaces/msg/Time"](sec=sec, nanosec=round((stamp - sec) * 1e9))
+        if spec.ros1:
+            return t["std_msgs/msg/Header"](seq=0, stamp=time, frame_id=frame)
+        return t["std_msgs/msg/Header"](stamp=time, frame_id=frame)
+
+    def quat(q: Quaternion) -> Any:
+        return t["geometry_msgs/msg/Quaternion"](x=q[0], y=q[1], z=q[2], w=q[3])
+
+    def vec(x: float, y: float, z: float) -> Any:
+        return t["geometry_msgs/msg/Vector3"](x=x, y=y, z=z)
+
+    def tf_msg(stamp: float, parent: str, child: str, xyz: Any, q: Quaternion) -> Any:
+        transform = t["geometry_msgs/msg/TransformStamped"](
+            header=header(stamp, parent),
+            child_frame_id=child,
+            transform=t["geometry_msgs/msg/Transform"](translation=vec(*xyz), rotation=quat(q)),
+        )
+        return t[spec.tf_type](transforms=[transform])
+
+    def ser(msg: Any, kind: str) -> Any:
+        return ts.serialize_ros1(msg, kind) if spec.ros1 else ts.serialize_cdr(msg, kind)
+
+    writer: Any = Writer1(path) if spec.ros1 else Writer2(path, version=9)
+    with writer:
+        scan_conn = writer.add_connection("/scan", SCAN, typestore=ts)
+        tf_conn = writer.add_connection(spec.tf_topic, spec.tf_type, typestore=ts)
+        static_conn = writer.add_connection(spec.tf_topic + "_static", spec.tf_type, typestore=ts)
+        odom_conn = (
+            writer.add_connection("/odom", ODOM, typestore=ts)
+            if spec.odom_topic_child is not None
+            else None
+        )
+        for m in spec.mounts:
+            msg = tf_msg(100.0, m.parent, m.child, m.xyz, m.q)
+            writer.write(static_conn, int(100e9), ser(msg, spec.tf_type))
+        events = [(100.0 + 0.1 * k, "odom", k) for k in range(11)]
+        events += [(100.05 + 0.2 * k, "scan", k) for k in range(5)]
+        for stamp, kind, k in sorted(events):
+            ns = int(round(stamp * 1e9))
+            if kind == "scan":
+                msg = t[SCAN](
+                    header=header(stamp, spec.laser_frame),
+                    angle_min=-math.pi / 2,
+                    angle_max=math.pi / 2,
+                    angle_increment=math.pi / 4,
+                    time_increment=0.0,
+                    scan_time=0.1,
+                    range_min=0.1,
+                    range_max=12.0,
+                    ranges=np.full(5, 2.0, dtype=np.float32),
+                    intensities=np.zeros(0, dtype=np.float32),
+                )
+                writer.write(scan_conn, ns, ser(msg, SCAN))
+                continue
+            x, y, th = odom_pose(stamp)
+            if k == spec.nan_odometry_at:
+                x = math.nan
+            if odom_conn is not None:
+                pose = t["geometry_msgs/msg/Pose"](
+                    position=t["geometry_msgs/msg/Point"](x=x, y=y, z=0.0),
+                    orientation=quat(yaw(th)),
+                )
+                zero = vec(0.0, 0.0, 0.0)
+                odom = t[ODOM](
+                    header=header(stamp, "odom"),
+                    child_frame_id=spec.odom_topic_child,
+                    pose=t["geometry_msgs/msg/PoseWithCovariance"](
+                        pose=pose, covariance=np.zeros(36)
+                    ),
+                    twist=t["geometry_msgs/msg/TwistWithCovariance"](
+                        twist=t["geometry_msgs/msg/Twist"](linear=zero, angular=zero),
+                        covariance=np.zeros(36),
+                    ),
+                )
+                writer.write(odom_conn, ns, ser(odom, ODOM))
+            if spec.odom_tf is not None:
+                msg = tf_msg(stamp, *spec.odom_tf, (x, y, 0.0), yaw(th))
+                writer.write(tf_conn, ns, ser(msg, spec.tf_type))
+
+
+def beam_directions_in_base(path: Path, **kwargs: Any) -> np.ndarray:
+    """Each beam's direction (radians) in the robot's frame, as the reader sets the laser up."""
+    laser = read_bag(path, **kwargs).scans[0].laser
+    k = np.arange(laser.count)
+    return np.array(
+        [
+            math.remainder(a, 2 * math.pi)
+            for a in laser.offset[2] + laser.angle_min + k * laser.angle_increment
+        ]
+    )
+
+
+# The scans sweep -90°, -45°, 0°, 45°, 90° in the laser's frame.
+SWEEP = np.radians([-90.0, -45.0, 0.0, 45.0, 90.0])
+
+
+def test_upright_laser_keeps_its_sweep(tmp_path: Path) -> None:
+    path = tmp_path / "up"
+    write(
+        path,
+        BagSpec(
+            mounts=[Mount("base_link", "laser", (0.2, 0.0, 0.3), yaw(0.0))],
+            odom_tf=("odom", "base_link"),
+        ),
+    )
+    np.testing.assert_allclose(beam_directions_in_base(path), SWEEP, atol=1e-6)  # float32 angles
+
+
+def test_laser_rolled_by_pi_sweeps_the_other_way(tmp_path: Path) -> None:
+    # Rolled about x: the laser's +y (its left) is the robot's -y, so a beam at φ points at -φ.
+    path = tmp_path / "roll"
+    write(
+        path,
+        BagSpec(
+            mounts=[Mount("base_link", "laser", (0.2, 0.05, 0.3), roll(math.pi))],
+            odom_tf=("odom", "base_link"),
+        ),
+    )
+    log = read_bag(path)
+    assert log.laser_offset_source == "tf base_link -> laser (upside down)"
+    assert log.scans[0].laser.offset[:2] == pytest.approx((0.2, 0.05), abs=1e-12)
+    np.testing.assert_allclose(beam_directions_in_base(path), -SWEEP, atol=1e-6)  # float32 angles
+
+
+def test_laser_pitched_by_pi_faces_backwards_and_sweeps_the_other_way(tmp_path: Path) -> None:
+    # Pitched about y: the laser's +x is the robot's -x and its +y stays +y, so φ -> π - φ.
+    path = tmp_path / "pitch"
+    write(
+        path,
+        BagSpec(
+            mounts=[Mount("base_link", "laser", (0.0, 0.0, 0.3), pitch(math.pi))],
+            odom_tf=("odom", "base_link"),
+        ),
+    )
+    expected = np.array([math.remainder(math.pi - a, 2 * math.pi) for a in SWEEP])
+    got = beam_directions_in_base(path)
+    np.testing.assert_allclose(np.cos(got), np.cos(expected), atol=1e-6)  # float32 angles
+    np.testing.assert_allclose(np.sin(got), np.sin(expected), atol=1e-6)  # float32 angles
+
+
+def test_upside_down_through_a_chain_of_mounts(tmp_path: Path) -> None:
+    # base_link -> plate: yawed 90° and 0.1 m ahead; plate -> laser: rolled by π, 0.2 m along
+    # the plate's x (the robot's +y). Laser at (0.1, 0.2) facing +y, sweeping clockwise.
+    mounts = [
+        Mount("base_link", "plate", (0.1, 0.0, 0.2), yaw(math.pi / 2)),
+        Mount("plate", "laser", (0.2, 0.0, 0.0), roll(math.pi)),
+    ]
+    path = tmp_path / "chain"
+    write(path, BagSpec(mounts=mounts, odom_tf=("odom", "base_link")))
+    laser = read_bag(path).scans[0].laser
+    assert laser.offset[:2] == pytest.approx((0.1, 0.2), abs=1e-12)
+    expected = math.pi / 2 - SWEEP
+    got = beam_directions_in_base(path)
+    np.testing.assert_allclose(np.cos(got), np.cos(expected), atol=1e-6)  # float32 angles
+    np.testing.assert_allclose(np.sin(got), np.sin(expected), atol=1e-6)  # float32 angles
+
+
+def test_a_tilted_laser_is_refused_and_an_explicit_offset_overrides(tmp_path: Path) -> None:
+    path = tmp_path / "tilt"
+    write(
+        path,
+        BagSpec(
+            mounts=[Mount("base_link", "laser", (0.0, 0.0, 0.3), pitch(math.radians(20)))],
+            odom_tf=("odom", "base_link"),
+        ),
+    )
+    with pytest.raises(ValueError, match=r"tilted 20\.0°"):
+        read_bag(path)
+    log = read_bag(path, laser_offset=(0.1, 0.0, 0.0))
+    assert log.scans[0].laser.offset == (0.1, 0.0, 0.0)
+    # A few degrees is a level laser.
+    path = tmp_path / "slight"
+    write(
+        path,
+        BagSpec(
+            mounts=[Mount("base_link", "laser", (0.0, 0.0, 0.3), pitch(math.radians(3)))],
+            odom_tf=("odom", "base_link"),
+        ),
+    )
+    np.testing.assert_allclose(beam_directions_in_base(path), SWEEP, atol=1e-6)  # float32 angles
+
+
+def test_the_laser_mounted_on_the_robot_frames_parent(tmp_path: Path) -> None:
+    # The odometry's robot frame is base_link, 0.05 m ahead of base_footprint; the laser hangs
+    # off base_footprint at x = 0.25 m. So it is 0.2 m ahead of base_link.
+    mounts = [
+        Mount("base_footprint", "base_link", (0.05, 0.0, 0.1), yaw(0.0)),
+        Mount("base_footprint", "laser", (0.25, 0.0, 0.3), yaw(0.0)),
+    ]
+    path = tmp_path / "sibling"
+    write(path, BagSpec(mounts=mounts, odom_topic_child="base_link"))
+    assert read_bag(path).scans[0].laser.offset == pytest.approx((0.2, 0.0, 0.0), abs=1e-12)
+
+
+def test_old_ros1_tf_messages(tmp_path: Path) -> None:
+    path = tmp_path / "old.bag"
+    write(
+        path,
+        BagSpec(
+            ros1=True,
+            tf_type=TF1,
+            mounts=[Mount("base_link", "laser", (0.2, 0.0, 0.0), yaw(0.5))],
+            odom_tf=("odom", "base_link"),
+        ),
+    )
+    log = read_bag(path)
+    assert log.odometry_source == "/tf odom -> base_link"
+    assert log.scans[0].laser.offset == pytest.approx((0.2, 0.0, 0.5), abs=1e-12)
+    for k, scan in enumerate(log.scans):
+        assert scan.odom == pytest.approx(odom_pose(100.05 + 0.2 * k), abs=1e-6)
+
+
+def test_odometry_frame_with_another_name(tmp_path: Path) -> None:
+    path = tmp_path / "combined"
+    mounts = [Mount("base_footprint", "laser", (0.0, 0.0, 0.0), yaw(0.0))]
+    write(path, BagSpec(mounts=mounts, odom_tf=("odom_combined", "base_footprint")))
+    with pytest.raises(ValueError, match=r"odom_combined -> base_footprint.*--odom-frame"):
+        read_bag(path)
+    for kwargs in ({"odom_frame": "odom_combined"}, {"base_frame": "base_footprint"}):
+        log = read_bag(path, **kwargs)
+        assert log.odometry_source == "/tf odom_combined -> base_footprint", kwargs
+        assert log.scans[2].odom == pytest.approx(odom_pose(100.45), abs=1e-6)
+
+
+def test_namespaced_tf_topic(tmp_path: Path) -> None:
+    path = tmp_path / "ns"
+    mounts = [Mount("robot1/base_link", "robot1/laser", (0.3, 0.0, 0.0), yaw(0.0))]
+    write(
+        path,
+        BagSpec(
+            mounts=mounts,
+            odom_tf=("robot1/odom", "robot1/base_link"),
+            tf_topic="/robot1/tf",
+            laser_frame="robot1/laser",
+        ),
+    )
+    with pytest.raises(
+        ValueError, match=r"tf topics in the bag: \['/robot1/tf', '/robot1/tf_static'\]"
+    ):
+        read_bag(path)
+    log = read_bag(path, tf_topic="/robot1/tf", odom_frame="robot1/odom")
+    assert log.odometry_source == "/robot1/tf robot1/odom -> robot1/base_link"
+    assert log.scans[0].laser.offset == pytest.approx((0.3, 0.0, 0.0), abs=1e-12)
+
+
+def test_odometry_without_child_frame_refuses_to_guess_the_mount(tmp_path: Path) -> None:
+    path = tmp_path / "nochild"
+    write(
+        path,
+        BagSpec(
+            mounts=[Mount("base_link", "laser", (0.2, 0.0, 0.0), yaw(0.0))], odom_topic_child=""
+        ),
+    )
+    with pytest.raises(ValueError, match=r"robot's frame is unknown.*--base-frame"):
+        read_bag(path)
+    assert read_bag(path, base_frame="base_link").scans[0].laser.offset == pytest.approx(
+        (0.2, 0.0, 0.0)
+    )
+
+
+def test_a_mount_that_does_not_reach_the_robot_is_an_error(tmp_path: Path) -> None:
+    path = tmp_path / "apart"
+    write(
+        path,
+        BagSpec(
+            mounts=[Mount("sensor_mast", "laser", (0.2, 0.0, 0.0), yaw(0.0))],
+            odom_tf=("odom", "base_link"),
+        ),
+    )
+    with pytest.raises(ValueError, match=r"does not join it to the robot frame 'base_link'"):
+        read_bag(path)
+
+
+def test_a_non_finite_odometry_message_is_skipped_and_counted(tmp_path: Path) -> None:
+    path = tmp_path / "nan"
+    write(
+        path,
+        BagSpec(
+            mounts=[Mount("base_link", "laser", (0.0, 0.0, 0.0), yaw(0.0))],
+            odom_topic_child="base_link",
+            nan_odometry_at=3,
+        ),
+    )
+    log = read_bag(path)
+    assert log.skipped_odometry == 1 and log.odometry.shape == (10, 4)
+    # Motion is linear, so interpolating across the gap is still exact.
+    for k, scan in enumerate(log.scans):
+        assert scan.odom == pytest.approx(odom_pose(100.05 + 0.2 * k), abs=1e-6)
+
+
+def test_cli_frame_topic_and_offset_options(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fusion_slam.cli import main
+
+    path = tmp_path / "ns"
+    mounts = [Mount("r/base_link", "r/laser", (0.3, 0.0, 0.0), roll(math.pi))]
+    write(
+        path,
+        BagSpec(
+            mounts=mounts,
+            odom_tf=("r/odom", "r/base_link"),
+            tf_topic="/r/tf",
+            laser_frame="r/laser",
+        ),
+    )
+    args = ["run", str(path), "--scan-latency", "0", "--particles", "2", "--no-figure"]
+    assert (
+        main([*args, "--out", str(tmp_path / "a"), "--tf-topic", "/r/tf", "--odom-frame", "r/odom"])
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "/r/tf r/odom -> r/base_link" in out and "(upside down)" in out
+    assert main([*args, "--out", str(tmp_path / "b"), "--laser-offset", "0.1,nope,0"]) == 2
+    assert "expected X,Y,YAW" in capsys.readouterr().err
+
+
+def test_rigid_transforms_compose_and_invert() -> None:
+    # By hand: a frame yawed 90° at (1, 0, 0); a point (0.5, 0, 0) in it is at (1, 0.5, 0).
+    class V:
+        def __init__(self, x: float, y: float, z: float, w: float = 0.0) -> None:
+            self.x, self.y, self.z, self.w = x, y, z, w
+
+    a = Rigid3.from_ros(V(1.0, 0.0, 0.0), V(*yaw(math.pi / 2)))
+    b = Rigid3.from_ros(V(0.5, 0.0, 0.0), V(0.0, 0.0, 0.0, 1.0))
+    ab = a.compose(b)
+    np.testing.assert_allclose(ab.translation, [1.0, 0.5, 0.0], atol=1e-12)
+    back = ab.inverse().compose(ab)
+    np.testing.assert_allclose(back.rotation, np.eye(3), atol=1e-12)
+    np.testing.assert_allclose(back.translation, np.zeros(3), atol=1e-12)
+    mount = mount_in_base("b", "root", {"a": ("root", a), "b": ("a", b)})
+    assert mount is not None and not mount.upside_down
+    assert mount.offset == pytest.approx((1.0, 0.5, math.pi / 2), abs=1e-12)
+    with pytest.raises(ValueError, match="cycle"):
+        mount_in_base("a", "root", {"a": ("b", a), "b": ("a", b)})
