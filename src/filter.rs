@@ -144,24 +144,7 @@ impl SlamFilter {
                 return Err(SlamError::config("initial_pose must be finite"));
             }
         }
-        let max_range = if config.max_range > 0.0 {
-            config.max_range.min(laser.range_max)
-        } else {
-            laser.range_max
-        };
-        let laser = LaserGeometry::new(
-            laser.angle_min,
-            laser.angle_increment,
-            laser.count(),
-            laser.range_min,
-            max_range,
-            laser.offset,
-        )?;
-        let max_usable_range = if config.max_usable_range > 0.0 {
-            config.max_usable_range.min(max_range)
-        } else {
-            max_range
-        };
+        let (laser, max_usable_range) = fitted_laser(&config, &laser)?;
         let model = BeamModel::new(
             BeamModelParams {
                 kernel: config.kernel_size as i32,
@@ -254,7 +237,8 @@ impl SlamFilter {
         &self.config
     }
 
-    /// The laser geometry the filter was made with.
+    /// The laser geometry of the last step (the one the filter was made with, unless
+    /// [`step_with_laser`](Self::step_with_laser) changed it), its range cut at `max_range`.
     pub fn laser(&self) -> &LaserGeometry {
         &self.laser
     }
@@ -445,6 +429,28 @@ impl SlamFilter {
             || travel.1 >= self.config.angular_update
             || (self.config.temporal_update >= 0.0
                 && stamp - last_stamp >= self.config.temporal_update)
+    }
+
+    /// [`step`](Self::step) for a scan taken with another laser geometry than the filter's
+    /// (a driver whose beam count changes from scan to scan); it becomes the filter's geometry
+    /// for the steps after it. The map and the particles do not depend on the geometry. A
+    /// refused step keeps the previous geometry, like everything else.
+    pub fn step_with_laser(
+        &mut self,
+        laser: &LaserGeometry,
+        ranges: &[f64],
+        odom: Pose2,
+        stamp: f64,
+    ) -> Result<Pose2, SlamError> {
+        let (fitted, usable) = fitted_laser(&self.config, laser)?;
+        let previous_laser = std::mem::replace(&mut self.laser, fitted);
+        let previous_usable = std::mem::replace(&mut self.max_usable_range, usable);
+        let result = self.step(ranges, odom, stamp);
+        if result.is_err() {
+            self.laser = previous_laser;
+            self.max_usable_range = previous_usable;
+        }
+        result
     }
 
     /// Processes one scan and odometry pose; returns the best particle's pose (map frame).
@@ -787,6 +793,33 @@ impl SlamFilter {
     }
 }
 
+/// The laser as the filter uses it, its range cut at the config's `max_range`, and the range
+/// (metres) up to which a no-return clears free space.
+fn fitted_laser(
+    config: &SlamConfig,
+    laser: &LaserGeometry,
+) -> Result<(LaserGeometry, f64), SlamError> {
+    let max_range = if config.max_range > 0.0 {
+        config.max_range.min(laser.range_max)
+    } else {
+        laser.range_max
+    };
+    let fitted = LaserGeometry::new(
+        laser.angle_min,
+        laser.angle_increment,
+        laser.count(),
+        laser.range_min,
+        max_range,
+        laser.offset,
+    )?;
+    let max_usable_range = if config.max_usable_range > 0.0 {
+        config.max_usable_range.min(max_range)
+    } else {
+        max_range
+    };
+    Ok((fitted, max_usable_range))
+}
+
 /// Tiles `grid` would hold after a scan reaching `reach` metres around `pose`; `None` when
 /// the pose is not finite or the scan would reach beyond the cell index range.
 fn tiles_after_scan(grid: &OccupancyGrid, pose: &Pose2, reach: f64) -> Option<u64> {
@@ -961,6 +994,71 @@ mod tests {
         assert!(f.step(&room.scan(&laser, &p), p, 0.5).is_err());
         assert_eq!(f.trajectory(), before);
         assert_eq!(f.step_count(), 1);
+    }
+
+    #[test]
+    fn scans_of_changing_beam_counts_track_the_loop() {
+        // Every third scan has one beam fewer and every fifth comes from a 180° laser at an
+        // offset, as from a driver whose count changes; the trajectory must still follow the
+        // truth as closely as with one laser.
+        let steps = 100;
+        let room = Room::new();
+        let full = laser360();
+        let short = LaserGeometry::new(
+            full.angle_min,
+            full.angle_increment,
+            full.count() - 1,
+            full.range_min,
+            full.range_max,
+            full.offset,
+        )
+        .unwrap();
+        let half = LaserGeometry::new(
+            -std::f64::consts::FRAC_PI_2,
+            std::f64::consts::PI / 180.0,
+            181,
+            0.1,
+            8.0,
+            Pose2::new(0.1, 0.0, 0.0),
+        )
+        .unwrap();
+        let (truth, odom) = drive(steps);
+        let config = SlamConfig {
+            method: Method::Fusion,
+            particles: 12,
+            seed: 42,
+            linear_update: 0.3,
+            angular_update: 0.3,
+            ..SlamConfig::default()
+        };
+        let mut f = SlamFilter::new(config, full.clone(), Some(truth[0])).unwrap();
+        for (i, (t, o)) in truth.iter().zip(&odom).enumerate() {
+            let laser = match (i % 3, i % 5) {
+                (_, 0) => &half,
+                (0, _) => &short,
+                _ => &full,
+            };
+            let stamp = i as f64 * 0.2;
+            f.step_with_laser(laser, &room.scan(laser, t), *o, stamp)
+                .unwrap();
+            assert_eq!(f.laser().count(), laser.count());
+        }
+        let traj = f.trajectory();
+        let mean: f64 = traj
+            .iter()
+            .zip(&truth)
+            .map(|((_, p), t)| p.distance(t))
+            .sum::<f64>()
+            / steps as f64;
+        assert!(mean < 0.08, "mean error {mean} m");
+        // The last step (99) used `short`; a refused step with another geometry keeps it.
+        assert_eq!(f.laser().count(), short.count());
+        let p = truth[steps - 1];
+        assert!(f
+            .step_with_laser(&half, &room.scan(&full, &p), p, 1e3)
+            .is_err());
+        assert_eq!(f.laser().count(), short.count());
+        assert_eq!(f.step_count(), steps);
     }
 
     #[test]

@@ -31,6 +31,15 @@ class Filter:
         self, ranges: npt.NDArray[np.float64], odom: tuple[float, float, float], stamp: float
     ) -> tuple[float, float, float]:
         """Processes one scan; returns the best pose (x m, y m, theta rad). Releases the GIL."""
+    def step_with_laser(
+        self,
+        ranges: npt.NDArray[np.float64],
+        odom: tuple[float, float, float],
+        stamp: float,
+        laser: tuple[float, float, int, float, float, float, float, float],
+    ) -> tuple[float, float, float]:
+        """``step`` with this scan's laser geometry (the tuple of ``Filter``), which becomes
+        the filter's; a refused step keeps the old one."""
     def validate_step(
         self, ranges: npt.NDArray[np.float64], odom: tuple[float, float, float], stamp: float
     ) -> None: ...

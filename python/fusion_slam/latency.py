@@ -89,7 +89,7 @@ def estimate_scan_latency(
     Args:
         scans: the scans in recorded order (stamps are made non-decreasing, as the filter
             gets them).
-        laser: their laser geometry.
+        laser: the first scan's laser geometry (each scan is taken with its own).
         config: the filter settings for the scan-matching pass (map resolution, ranges,
             matcher, update gate); the method, particles and latency are set here.
         max_latency: the largest lag tried, seconds (> 0).
@@ -141,7 +141,7 @@ def _scan_matched_headings(
     processed: list[int] = []
     count = 0
     for i, (scan, stamp) in enumerate(zip(scans, stamps, strict=True)):
-        slam.step(scan.ranges, scan.odom, float(stamp))
+        slam.step(scan.ranges, scan.odom, float(stamp), laser=scan.laser)
         if slam.processed_scans > count:
             processed.append(i)
             count = slam.processed_scans

@@ -74,6 +74,21 @@ class Diagnostics:
     """Index of the best particle."""
 
 
+def _geometry(laser: LaserSpec) -> tuple[float, float, int, float, float, float, float, float]:
+    """The laser as the core takes it."""
+    x, y, yaw = laser.offset
+    return (
+        laser.angle_min,
+        laser.angle_increment,
+        laser.count,
+        laser.range_min,
+        laser.range_max,
+        x,
+        y,
+        yaw,
+    )
+
+
 def _as_pose(value: object, name: str) -> tuple[float, float, float]:
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
         raise TypeError(f"{name} must be a sequence (x, y, theta), got {type(value).__name__}")
@@ -126,15 +141,7 @@ class FusionSlam:
         init = None if initial_pose is None else _as_pose(initial_pose, "initial_pose")
         self._config = config
         self._laser = laser
-        geometry = (
-            laser.angle_min,
-            laser.angle_increment,
-            laser.count,
-            laser.range_min,
-            laser.range_max,
-            *laser.offset,
-        )
-        self._core = _core.Filter(config.to_dict(), geometry, init)
+        self._core = _core.Filter(config.to_dict(), _geometry(laser), init)
         self._initial_pose = Pose(*init) if init is not None else Pose(0.0, 0.0, 0.0)
         self._last_stamp: float | None = None
 
@@ -159,7 +166,8 @@ class FusionSlam:
 
     @property
     def laser(self) -> LaserSpec:
-        """The laser geometry."""
+        """The laser geometry: the one given to the constructor, or the last step's
+        ``laser``."""
         return self._laser
 
     @property
@@ -177,6 +185,8 @@ class FusionSlam:
         ranges: np.ndarray | Sequence[float],
         odom: Sequence[float],
         stamp: float | None = None,
+        *,
+        laser: LaserSpec | None = None,
     ) -> Pose:
         """Feeds one scan and the odometry pose at which it was taken.
 
@@ -185,6 +195,9 @@ class FusionSlam:
                 are accepted). NaN, ±inf and values <= range_min or >= range_max are "no return".
             odom: the robot's odometry pose (x m, y m, theta rad) in the odometry frame.
             stamp: time in seconds, non-decreasing; ``None`` uses the step's index.
+            laser: this scan's laser geometry, when it is not :attr:`laser` (a driver whose
+                beam count or angles change from scan to scan); it becomes :attr:`laser` for
+                the steps after it. ``None``: :attr:`laser`.
 
         Returns:
             The best particle's pose in the map frame.
@@ -192,19 +205,19 @@ class FusionSlam:
         Raises:
             TypeError, ValueError: on bad input; the filter is then unchanged.
         """
+        if laser is not None and not isinstance(laser, LaserSpec):
+            raise TypeError(f"laser must be a LaserSpec or None, got {type(laser).__name__}")
+        new_laser = laser if laser is not None and laser != self._laser else None
+        beams = (new_laser or self._laser).count
         arr = np.asarray(ranges)
         if arr.dtype.kind not in "fiu":
             raise TypeError(
                 f"ranges must be a numeric array (float32/float64), got dtype {arr.dtype}"
             )
         if arr.ndim != 1:
-            raise ValueError(
-                f"ranges must be 1-D with {self._laser.count} values, got shape {arr.shape}"
-            )
-        if arr.shape[0] != self._laser.count:
-            raise ValueError(
-                f"ranges has {arr.shape[0]} values but the laser has {self._laser.count} beams"
-            )
+            raise ValueError(f"ranges must be 1-D with {beams} values, got shape {arr.shape}")
+        if arr.shape[0] != beams:
+            raise ValueError(f"ranges has {arr.shape[0]} values but the laser has {beams} beams")
         o = _as_pose(odom, "odom")
         if stamp is None:
             t = float(self.steps)
@@ -218,7 +231,12 @@ class FusionSlam:
                 raise ValueError(f"stamp must be finite, got {t}")
         if self._last_stamp is not None and t < self._last_stamp:
             raise ValueError(f"stamps must not decrease: got {t} s after {self._last_stamp} s")
-        x, y, th = self._core.step(np.ascontiguousarray(arr, dtype=np.float64), o, t)
+        values = np.ascontiguousarray(arr, dtype=np.float64)
+        if new_laser is None:
+            x, y, th = self._core.step(values, o, t)
+        else:
+            x, y, th = self._core.step_with_laser(values, o, t, _geometry(new_laser))
+            self._laser = new_laser
         self._last_stamp = t
         return Pose(x, y, th)
 

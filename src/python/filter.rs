@@ -8,6 +8,7 @@ use pyo3::types::{PyBool, PyDict, PyInt};
 
 use super::error::{guarded, to_py};
 use crate::config::{Method, SlamConfig};
+use crate::error::SlamError;
 use crate::filter::SlamFilter;
 use crate::laser::LaserGeometry;
 use crate::pose::Pose2;
@@ -119,6 +120,30 @@ fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<SlamConfig> {
     Ok(c)
 }
 
+/// The laser tuple of `Filter(...)`: angle_min rad, angle_increment rad, count, range_min m,
+/// range_max m, offset x m, y m, yaw rad.
+fn laser_geometry(
+    laser: (f64, f64, usize, f64, f64, f64, f64, f64),
+) -> Result<LaserGeometry, SlamError> {
+    let (amin, ainc, count, rmin, rmax, ox, oy, ot) = laser;
+    LaserGeometry::new(amin, ainc, count, rmin, rmax, Pose2::new(ox, oy, ot))
+}
+
+/// An odometry pose as given, its angle wrapped when it is finite (a non-finite one is left
+/// for the filter to refuse with its own message).
+fn odometry_pose(odom: (f64, f64, f64)) -> Pose2 {
+    let raw = Pose2 {
+        x: odom.0,
+        y: odom.1,
+        theta: odom.2,
+    };
+    if raw.is_finite() {
+        Pose2::new(raw.x, raw.y, raw.theta)
+    } else {
+        raw
+    }
+}
+
 fn pose_tuple(p: Pose2) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
 }
@@ -169,10 +194,7 @@ impl PyFilter {
     ) -> PyResult<Self> {
         let config = config_from_dict(config)?;
         guarded(|| {
-            let (amin, ainc, count, rmin, rmax, ox, oy, ot) = laser;
-            let offset = Pose2::new(ox, oy, ot);
-            let geometry =
-                LaserGeometry::new(amin, ainc, count, rmin, rmax, offset).map_err(to_py)?;
+            let geometry = laser_geometry(laser).map_err(to_py)?;
             let initial = initial_pose.map(|(x, y, t)| Pose2::new(x, y, t));
             let inner = SlamFilter::new(config, geometry, initial).map_err(to_py)?;
             Ok(Self { inner })
@@ -189,19 +211,34 @@ impl PyFilter {
         stamp: f64,
     ) -> PyResult<(f64, f64, f64)> {
         let ranges: Vec<f64> = ranges.as_array().iter().copied().collect();
-        let odom = Pose2 {
-            x: odom.0,
-            y: odom.1,
-            theta: odom.2,
-        };
-        let odom = if odom.is_finite() {
-            Pose2::new(odom.x, odom.y, odom.theta)
-        } else {
-            odom
-        };
+        let odom = odometry_pose(odom);
         let inner = &mut self.inner;
         py.detach(|| guarded(|| inner.step(&ranges, odom, stamp).map_err(to_py)))
             .map(pose_tuple)
+    }
+
+    /// `step` for a scan taken with another laser geometry (the tuple of `new`), which
+    /// becomes the filter's for the steps after it; a refused step keeps the old one.
+    fn step_with_laser(
+        &mut self,
+        py: Python<'_>,
+        ranges: PyReadonlyArray1<'_, f64>,
+        odom: (f64, f64, f64),
+        stamp: f64,
+        laser: (f64, f64, usize, f64, f64, f64, f64, f64),
+    ) -> PyResult<(f64, f64, f64)> {
+        let ranges: Vec<f64> = ranges.as_array().iter().copied().collect();
+        let odom = odometry_pose(odom);
+        let inner = &mut self.inner;
+        py.detach(|| {
+            guarded(|| {
+                let geometry = laser_geometry(laser).map_err(to_py)?;
+                inner
+                    .step_with_laser(&geometry, &ranges, odom, stamp)
+                    .map_err(to_py)
+            })
+        })
+        .map(pose_tuple)
     }
 
     /// Checks a step's input without changing anything (raises ValueError): the beam count,

@@ -200,7 +200,11 @@ def write_outputs(
     if "truth" in wanted and truth is not None:
         written["truth"] = out / "truth.tum"
         write_tum(written["truth"], stamps, truth)
-    if "corrected" in wanted and flaser_geometry(result.source.laser):
+    if (
+        "corrected" in wanted
+        and not result.source.laser_changes
+        and flaser_geometry(result.source.laser)
+    ):
         written["corrected"] = out / "corrected.clf"
         write_carmen_corrected(
             written["corrected"],

@@ -209,7 +209,7 @@ def run_filter(
     with bar:
         for i, (scan, stamp) in enumerate(zip(source.scans, stamps, strict=True)):
             try:
-                slam.step(scan.ranges, scan.odom, float(stamp))
+                slam.step(scan.ranges, scan.odom, float(stamp), laser=scan.laser)
             except ValueError as exc:
                 raise InputError(f"{source.name}: scan {i} (stamp {stamp:.3f} s): {exc}") from None
             log.append(slam.diagnostics())

@@ -78,7 +78,9 @@ class Source:
         kind: ``"carmen"``, ``"bag"`` or ``"sim"``.
         scans: the scans in the order they were recorded; stamps as recorded (seconds, possibly
             jittering backwards in CARMEN logs).
-        laser: the one laser geometry of all scans.
+        laser: the first scan's laser geometry; each scan carries its own, which differs
+            from the scan before it at ``laser_changes`` scans (a driver whose beam count
+            changes), and the filter takes each scan with its own.
         odometry: (m, 4) stamp s, x m, y m, theta rad: the odometry used to move a pose by the
             odometry increment (relations metric); the scans' own stamps and odometry.
         truth: (n, 3) true pose of every scan (x m, y m, theta rad), or ``None``.
@@ -97,6 +99,7 @@ class Source:
     laser: LaserSpec
     odometry: np.ndarray
     truth: np.ndarray | None = None
+    laser_changes: int = 0
     true_grid_at: Callable[[float], OccupancyGrid] | None = None
     surface_distance: Callable[[np.ndarray], np.ndarray] | None = None
     description: str = ""
@@ -117,17 +120,22 @@ class Source:
         return np.array([s.odom for s in self.scans], dtype=np.float64).reshape(-1, 3)
 
 
-def _common_laser(scans: list[LaserScanRecord], name: str) -> LaserSpec:
+def _first_laser(scans: list[LaserScanRecord], name: str) -> tuple[LaserSpec, int]:
+    """The first scan's laser and the number of scans whose laser differs from the one
+    before (with a warning when there are any)."""
     if not scans:
         raise InputError(f"{name}: no laser scans found (is it a CARMEN log or a ROS bag?)")
-    laser = scans[0].laser
-    for i, scan in enumerate(scans):
-        if scan.laser != laser:
-            raise InputError(
-                f"{name}: the laser geometry changes at scan {i} ({scan.laser} after {laser}); "
-                "one geometry per run is supported"
-            )
-    return laser
+    changes = sum(1 for a, b in zip(scans, scans[1:], strict=False) if a.laser != b.laser)
+    if changes:
+        counts = sorted({s.laser.count for s in scans})
+        beams = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}–{counts[-1]}"
+        warnings.warn(
+            f"{name}: the laser geometry changes at {changes} of {len(scans)} scans "
+            f"({beams} beams); each scan is used with its own",
+            UserWarning,
+            stacklevel=3,
+        )
+    return scans[0].laser, changes
 
 
 def _odometry_table(scans: list[LaserScanRecord]) -> np.ndarray:
@@ -174,8 +182,9 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
             f"{name}: no laser scans found, and despite its name the file is not "
             f"{named_as}-compressed"
         )
-    laser = _common_laser(log.scans, name)
-    extra = f", {log.out_of_order_scans} out-of-order stamps" if log.out_of_order_scans else ""
+    laser, changes = _first_laser(log.scans, name)
+    extra = f" (the laser changing at {changes} scans)" if changes else ""
+    extra += f", {log.out_of_order_scans} out-of-order stamps" if log.out_of_order_scans else ""
     if log.interpolated_odometry:
         extra += f", odometry interpolated at {log.interpolated_odometry} scan stamps"
     return Source(
@@ -185,6 +194,7 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto") -> Source:
         laser=laser,
         odometry=_odometry_table(log.scans),
         truth=_truth_of(log.scans),
+        laser_changes=changes,
         description=f"CARMEN log: {len(log.scans)} scans x {laser.count} beams{extra}",
     )
 
@@ -213,7 +223,7 @@ def _open_bag(path: Path, name: str, options: BagOptions) -> Source:
             f"{name}: all {bag.dropped_scans} scans on {bag.scan_topic} lie outside the "
             f"odometry's time span{within}; check that the scans and the odometry share a clock"
         )
-    laser = _common_laser(bag.scans, name)
+    laser, changes = _first_laser(bag.scans, name)
     if bag.dropped_scans:
         warnings.warn(
             f"{name}: {bag.dropped_scans} scan(s) on {bag.scan_topic} lie outside the "
@@ -241,6 +251,7 @@ def _open_bag(path: Path, name: str, options: BagOptions) -> Source:
         kind="bag",
         scans=bag.scans,
         laser=laser,
+        laser_changes=changes,
         odometry=_odometry_table(bag.scans),
         description=(
             f"ROS bag: {len(bag.scans)} scans on {bag.scan_topic}, odometry from "
