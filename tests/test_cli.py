@@ -247,9 +247,8 @@ def test_quiet_hides_notes_but_not_warnings(capsys, tmp_path):
     code, stdout, err = _run(capsys, *argv)
     assert code == 0, err
     lines = err.strip().splitlines()
-    assert len(lines) == 2 and all(ln.startswith("fusion-slam: warning: ") for ln in lines), err
+    assert len(lines) == 1 and lines[0].startswith("fusion-slam: warning: "), err
     assert "--scan-topic" in lines[0] or "scan_topic" in lines[0], err
-    assert "corrected.clf is not written" in lines[1], err  # a 360° fan
     assert "ATE RMSE" in stdout
 
 

@@ -221,7 +221,11 @@ def write_outputs(
     if "truth" in wanted and truth is not None:
         written["truth"] = out / "truth.tum"
         write_tum(written["truth"], stamps, truth)
-    if "corrected" in wanted and flaser_geometry(result.source.laser):
+    if (
+        "corrected" in wanted
+        and not result.source.laser_changes
+        and flaser_geometry(result.source.laser)
+    ):
         written["corrected"] = out / "corrected.clf"
         write_carmen_corrected(
             written["corrected"],
@@ -230,12 +234,15 @@ def write_outputs(
             result.source.scans,
             laser_offset=result.source.laser.offset,
         )
-    elif "corrected" in wanted:
-        warnings.warn(
-            f"corrected.clf is not written: {_not_flaser_reason(result.source.laser)}",
-            UserWarning,
-            stacklevel=2,
+    elif "corrected" in wanted and result.source.kind == "carmen":
+        # Only a CARMEN input leads a user to expect a CARMEN log back.
+        reason = (
+            f"the laser geometry changes at {result.source.laser_changes} scans, and a FLASER "
+            "line has one fan per beam count"
+            if result.source.laser_changes
+            else _not_flaser_reason(result.source.laser)
         )
+        warnings.warn(f"corrected.clf is not written: {reason}", UserWarning, stacklevel=2)
     empty_map = result.grid.data.size == 0
     if empty_map and wanted & {"map", "map_yaml", "figure"}:
         warnings.warn(

@@ -209,7 +209,7 @@ def run_filter(
     with bar:
         for i, (scan, stamp) in enumerate(zip(source.scans, stamps, strict=True)):
             try:
-                slam.step(scan.ranges, scan.odom, float(stamp))
+                slam.step(scan.ranges, scan.odom, float(stamp), laser=scan.laser)
             except ValueError as exc:
                 raise InputError(f"{source.name}: scan {i} (stamp {stamp:.3f} s): {exc}") from None
             log.append(slam.diagnostics())
@@ -240,6 +240,9 @@ def run_pipeline(
     carmen_odometry: str = "auto",
     carmen_on_error: str = "raise",
     base_frame: str | None = None,
+    odom_frame: str | None = None,
+    tf_topic: str | None = None,
+    laser_offset: tuple[float, float, float] | None = None,
     scan_latency: float | str = "auto",
     progress: bool = False,
 ) -> PipelineResult:
@@ -263,6 +266,8 @@ def run_pipeline(
         sim_seed: the simulator's seed (``None`` = ``seed``, else 0).
         scan_topic, odom_topic: a bag's LaserScan and Odometry topics (``None``: the only one).
         base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only one).
+        odom_frame, tf_topic, laser_offset: a bag's odometry frame on tf, its tf topic and
+            the laser's pose on the robot (see :func:`~fusion_slam.pipeline.open_source`).
         carmen_odometry: a CARMEN log's scan odometry: ``auto``, ``interpolate`` or
             ``as_logged`` (see :func:`fusion_slam.io.read_carmen`).
         carmen_on_error: ``raise`` (a malformed line of a CARMEN log is an error) or
@@ -300,6 +305,9 @@ def run_pipeline(
             carmen_odometry=carmen_odometry,
             base_frame=base_frame,
             carmen_on_error=carmen_on_error,
+            odom_frame=odom_frame,
+            tf_topic=tf_topic,
+            laser_offset=laser_offset,
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part

@@ -29,7 +29,15 @@ from fusion_slam.laser import LaserSpec
 from fusion_slam.latency import LatencyEstimate
 from fusion_slam.pipeline.errors import InputError
 
-__all__ = ["Source", "SourceKind", "open_source", "is_bag_path", "SIM_PREFIX", "BAG_SUFFIXES"]
+__all__ = [
+    "BagOptions",
+    "Source",
+    "SourceKind",
+    "open_source",
+    "is_bag_path",
+    "SIM_PREFIX",
+    "BAG_SUFFIXES",
+]
 
 SourceKind = Literal["carmen", "bag", "sim"]
 
@@ -37,6 +45,29 @@ SIM_PREFIX = "sim:"
 """Prefix of a simulator input, ``sim:WORLD``."""
 BAG_SUFFIXES = (".bag", ".db3", ".mcap")
 """File name endings read as ROS bags."""
+
+
+@dataclass(frozen=True)
+class BagOptions:
+    """How to read a ROS bag (see :func:`fusion_slam.io.read_bag`); ``None`` is the default.
+
+    Attributes:
+        scan_topic, odom_topic: the LaserScan and Odometry topics (the only one there is).
+        odom_frame, base_frame: the odometry and robot frames for odometry from tf.
+        tf_topic: the tf topic (``/tf``); its static transforms on ``tf_topic + "_static"``.
+        laser_offset: the laser's pose on the robot (x m, y m, yaw rad), overriding tf.
+    """
+
+    scan_topic: str | None = None
+    odom_topic: str | None = None
+    odom_frame: str | None = None
+    base_frame: str | None = None
+    tf_topic: str | None = None
+    laser_offset: tuple[float, float, float] | None = None
+
+    def given(self) -> dict[str, bool]:
+        """Which options were given, by name (for the warning on a non-bag input)."""
+        return {name: getattr(self, name) is not None for name in self.__dataclass_fields__}
 
 
 @dataclass
@@ -48,7 +79,9 @@ class Source:
         kind: ``"carmen"``, ``"bag"`` or ``"sim"``.
         scans: the scans in the order they were recorded; stamps as recorded (seconds, possibly
             jittering backwards in CARMEN logs).
-        laser: the one laser geometry of all scans.
+        laser: the first scan's laser geometry; each scan carries its own, which differs
+            from the scan before it at ``laser_changes`` scans (a driver whose beam count
+            changes), and the filter takes each scan with its own.
         odometry: (m, 4) stamp s, x m, y m, theta rad: the odometry used to move a pose by the
             odometry increment (relations metric); the scans' own stamps and odometry.
         truth: (n, 3) true pose of every scan (x m, y m, theta rad), or ``None``.
@@ -67,6 +100,7 @@ class Source:
     laser: LaserSpec
     odometry: np.ndarray
     truth: np.ndarray | None = None
+    laser_changes: int = 0
     true_grid_at: Callable[[float], OccupancyGrid] | None = None
     surface_distance: Callable[[np.ndarray], np.ndarray] | None = None
     description: str = ""
@@ -87,17 +121,22 @@ class Source:
         return np.array([s.odom for s in self.scans], dtype=np.float64).reshape(-1, 3)
 
 
-def _common_laser(scans: list[LaserScanRecord], name: str) -> LaserSpec:
+def _first_laser(scans: list[LaserScanRecord], name: str) -> tuple[LaserSpec, int]:
+    """The first scan's laser and the number of scans whose laser differs from the one
+    before (with a warning when there are any)."""
     if not scans:
         raise InputError(f"{name}: no laser scans found (is it a CARMEN log or a ROS bag?)")
-    laser = scans[0].laser
-    for i, scan in enumerate(scans):
-        if scan.laser != laser:
-            raise InputError(
-                f"{name}: the laser geometry changes at scan {i} ({scan.laser} after {laser}); "
-                "one geometry per run is supported"
-            )
-    return laser
+    changes = sum(1 for a, b in zip(scans, scans[1:], strict=False) if a.laser != b.laser)
+    if changes:
+        counts = sorted({s.laser.count for s in scans})
+        beams = f"{counts[0]}" if len(counts) == 1 else f"{counts[0]}–{counts[-1]}"
+        warnings.warn(
+            f"{name}: the laser geometry changes at {changes} of {len(scans)} scans "
+            f"({beams} beams); each scan is used with its own",
+            UserWarning,
+            stacklevel=3,
+        )
+    return scans[0].laser, changes
 
 
 def _odometry_table(scans: list[LaserScanRecord]) -> np.ndarray:
@@ -149,8 +188,9 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto", on_error: str = 
             f"{name}: no laser scans found, and despite its name the file is not "
             f"{named_as}-compressed"
         )
-    laser = _common_laser(log.scans, name)
-    extra = f", {log.out_of_order_scans} out-of-order stamps" if log.out_of_order_scans else ""
+    laser, changes = _first_laser(log.scans, name)
+    extra = f" (the laser changing at {changes} scans)" if changes else ""
+    extra += f", {log.out_of_order_scans} out-of-order stamps" if log.out_of_order_scans else ""
     if log.interpolated_odometry:
         extra += f", odometry interpolated at {log.interpolated_odometry} scan stamps"
     if log.skipped.get("malformed"):
@@ -164,21 +204,24 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto", on_error: str = 
         laser=laser,
         odometry=_odometry_table(log.scans),
         truth=_truth_of(log.scans),
+        laser_changes=changes,
         description=f"CARMEN log: {len(log.scans)} scans x {laser.count} beams{extra}",
     )
 
 
-def _open_bag(
-    path: Path,
-    name: str,
-    scan_topic: str | None,
-    odom_topic: str | None,
-    base_frame: str | None = None,
-) -> Source:
+def _open_bag(path: Path, name: str, options: BagOptions) -> Source:
     from fusion_slam.io.rosbag import read_bag
 
     try:
-        bag = read_bag(path, scan_topic=scan_topic, odom_topic=odom_topic, base_frame=base_frame)
+        bag = read_bag(
+            path,
+            scan_topic=options.scan_topic,
+            odom_topic=options.odom_topic,
+            odom_frame=options.odom_frame,
+            base_frame=options.base_frame,
+            tf_topic=options.tf_topic or "/tf",
+            laser_offset=options.laser_offset,
+        )
     except ImportError as exc:
         raise InputError(str(exc).splitlines()[0]) from None
     except (OSError, ValueError, KeyError) as exc:  # read_bag turns rosbags' errors to these
@@ -190,7 +233,7 @@ def _open_bag(
             f"{name}: all {bag.dropped_scans} scans on {bag.scan_topic} lie outside the "
             f"odometry's time span{within}; check that the scans and the odometry share a clock"
         )
-    laser = _common_laser(bag.scans, name)
+    laser, changes = _first_laser(bag.scans, name)
     if bag.dropped_scans:
         warnings.warn(
             f"{name}: {bag.dropped_scans} scan(s) on {bag.scan_topic} lie outside the "
@@ -198,10 +241,18 @@ def _open_bag(
             UserWarning,
             stacklevel=3,
         )
-    if bag.laser_offset_source.startswith("none"):
+    if bag.skipped_odometry:
         warnings.warn(
-            f"{name}: no base -> laser transform found on /tf_static or /tf; the laser is taken "
-            "to sit at the robot's origin (zero offset)",
+            f"{name}: {bag.skipped_odometry} odometry message(s) from {bag.odometry_source} "
+            "have a non-finite pose or stamp and were skipped",
+            UserWarning,
+            stacklevel=3,
+        )
+    if bag.laser_offset_source.startswith("none"):
+        tf = options.tf_topic or "/tf"
+        warnings.warn(
+            f"{name}: no base -> laser transform found on {tf}_static or {tf}; the laser is "
+            "taken to sit at the robot's origin (zero offset; --laser-offset X,Y,YAW sets it)",
             UserWarning,
             stacklevel=3,
         )
@@ -210,6 +261,7 @@ def _open_bag(
         kind="bag",
         scans=bag.scans,
         laser=laser,
+        laser_changes=changes,
         odometry=_odometry_table(bag.scans),
         description=(
             f"ROS bag: {len(bag.scans)} scans on {bag.scan_topic}, odometry from "
@@ -287,6 +339,9 @@ def open_source(
     carmen_odometry: str = "auto",
     base_frame: str | None = None,
     carmen_on_error: str = "raise",
+    odom_frame: str | None = None,
+    tf_topic: str | None = None,
+    laser_offset: tuple[float, float, float] | None = None,
 ) -> Source:
     """Read or simulate an input (see the module docs).
 
@@ -300,6 +355,11 @@ def open_source(
             one there is); bags only.
         base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only child
             of ``odom``); bags only.
+        odom_frame: a bag's odometry frame on ``/tf`` (``None``: the parent of
+            ``base_frame``, else ``odom``); bags only.
+        tf_topic: a bag's tf topic (``None``: ``/tf``); bags only.
+        laser_offset: a bag's laser pose on the robot (x m, y m, yaw rad) instead of tf's;
+            bags only.
         carmen_odometry: ``auto``, ``interpolate`` or ``as_logged``: the scans' odometry in a
             CARMEN log (see :func:`fusion_slam.io.read_carmen`); CARMEN logs only.
         carmen_on_error: ``raise`` (stop at a malformed line) or ``skip`` (skip and count
@@ -308,11 +368,8 @@ def open_source(
     Raises:
         InputError: missing file, unreadable or wrong format, unknown world, no scans.
     """
-    bag_options = {
-        "scan_topic": scan_topic is not None,
-        "odom_topic": odom_topic is not None,
-        "base_frame": base_frame is not None,
-    }
+    bag = BagOptions(scan_topic, odom_topic, odom_frame, base_frame, tf_topic, laser_offset)
+    bag_options = bag.given()
     if spec.startswith(SIM_PREFIX):
         _warn_ignored(bag_options, "bag", spec)
         return _open_sim(
@@ -333,7 +390,7 @@ def open_source(
             "carmen_on_error": carmen_on_error != "raise",
         }
         _warn_ignored(carmen_options, "CARMEN", spec)
-        return _open_bag(path, spec, scan_topic, odom_topic, base_frame)
+        return _open_bag(path, spec, bag)
     _warn_ignored(bag_options, "bag", spec)
     return _open_carmen(path, spec, carmen_odometry, carmen_on_error)
 
