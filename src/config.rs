@@ -208,6 +208,9 @@ pub const MAX_THREADS: usize = 1024;
 pub const MAX_ITERATIONS: usize = 40;
 /// The widest likelihood window, in cells each side of the endpoint.
 pub const MAX_KERNEL_SIZE: u32 = 16;
+/// The finest map resolution, metres: a laser's range precision is millimetres at best, and
+/// at 0.1 mm the map's tile limit spans about 6.5 m, so one scan of a room would exceed it.
+pub const MIN_RESOLUTION: f64 = 1e-4;
 /// The longest scan latency, seconds (the odometry of that long is kept for interpolation).
 pub const MAX_SCAN_LATENCY_S: f64 = 60.0;
 
@@ -232,6 +235,14 @@ impl SlamConfig {
             }
         }
         positive("resolution", self.resolution)?;
+        if self.resolution < MIN_RESOLUTION {
+            return Err(SlamError::config(format!(
+                "resolution must be at least {MIN_RESOLUTION} m (0.1 mm), got {} m: cells that \
+                 fine resolve nothing a laser measures, and the map's tile limit would be \
+                 reached within metres",
+                self.resolution
+            )));
+        }
         if !(self.occ_threshold > 0.0 && self.occ_threshold < 1.0) {
             return Err(SlamError::config(format!(
                 "occ_threshold must be in (0, 1), got {}",
@@ -332,6 +343,21 @@ mod tests {
         let err = c.validate().unwrap_err().to_string();
         assert!(err.contains("fused proposal grid"), "{err}");
         assert!(SlamConfig::default().validate().is_ok());
+    }
+
+    #[test]
+    fn a_resolution_under_a_tenth_of_a_millimetre_is_refused() {
+        let c = |r| SlamConfig {
+            resolution: r,
+            ..SlamConfig::default()
+        };
+        let err = c(1e-6).validate().unwrap_err().to_string();
+        assert!(
+            err.contains("resolution must be at least 0.0001 m"),
+            "{err}"
+        );
+        assert!(c(MIN_RESOLUTION).validate().is_ok());
+        assert!(c(0.001).validate().is_ok());
     }
 
     #[test]
