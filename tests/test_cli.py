@@ -181,7 +181,7 @@ def test_run_on_ros_bag(capsys, tmp_path):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["input_kind"] == "bag" and summary["scans"] == 10
     assert len(_tum_lines(tmp_path / "out" / "trajectory.tum")) == 10
-    assert "no ground truth" in out
+    assert "no ground truth" in out and "eval trajectory.tum --truth" in out
     code, _, err = _run(capsys, "run", str(bag), "--scan-topic", "/nope", "--out", str(tmp_path))
     _assert_one_line_error(code, err)
     assert "LaserScan topic" in err
@@ -769,3 +769,39 @@ def test_console_script_subprocess(tmp_path):
         [sys.executable, "-m", "fusion_slam", "--version"], capture_output=True, text=True
     )
     assert done.returncode == 0 and done.stdout.startswith("fusion-slam ")
+
+
+def test_a_negative_first_number_after_route_or_laser_offset(capsys, tmp_path):
+    from fusion_slam.cli import _attach_negative_values, build_parser
+
+    argv = ["run", "sim:turtlebot3_world", "--route", "-2,-0.5;0,-1.5", "--seed", "-1"]
+    assert _attach_negative_values(argv) == [
+        "run", "sim:turtlebot3_world", "--route=-2,-0.5;0,-1.5", "--seed", "-1",
+    ]  # fmt: skip
+    args = build_parser().parse_args(_attach_negative_values(argv[:4]))
+    assert args.route == [(-2.0, -0.5), (0.0, -1.5)]
+    # after "--" nothing is rewritten
+    assert _attach_negative_values(["--", "--route", "-1,0"]) == ["--", "--route", "-1,0"]
+    code, out, err = _run(
+        capsys, "run", "sim:turtlebot3_world", "--route", "-1.5,-0.5;-1.0,-0.5", *_FAST,
+        "--out", str(tmp_path / "w"),
+    )  # fmt: skip
+    assert code == 0, err
+    assert "(-1.5, -0.5)" in out
+
+
+def test_demo_takes_the_config_files_particles_and_method(capsys, tmp_path):
+    config = tmp_path / "demo.yaml"
+    config.write_text("particles: 3\nmethod: gmapping\n")
+    code, out, err = _run(
+        capsys, "demo", "--config", str(config), "--duration", "3", "--no-figure", "-q",
+        "--out", str(tmp_path / "d"),
+    )  # fmt: skip
+    assert code == 0, err
+    assert "turtlebot3_house: gmapping filter, 3 particles" in out
+    code, out, err = _run(
+        capsys, "demo", "--config", str(config), "--method", "fusion", "--particles", "4",
+        "--duration", "3", "--no-figure", "-q", "--out", str(tmp_path / "e"),
+    )  # fmt: skip
+    assert code == 0, err
+    assert "turtlebot3_house: fusion filter, 4 particles" in out

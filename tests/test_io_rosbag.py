@@ -211,7 +211,9 @@ def test_scans_all_outside_the_odometry_say_so(tmp_path: Path) -> None:
 def test_topic_selection(tmp_path: Path) -> None:
     path = tmp_path / "two"
     write_bag(path, ros1=False, use_tf=False, extra_scan_topic=True)
-    with pytest.raises(ValueError, match="several LaserScan topics"):
+    with pytest.raises(
+        ValueError, match=r"several LaserScan topics, choose one with scan_topic= \(--scan-topic\)"
+    ):
         read_bag(path)
     log = read_bag(path, scan_topic="/scan2", laser_offset=(0.1, 0.0, 0.0))
     assert log.scan_topic == "/scan2" and log.scans[0].laser.offset == (0.1, 0.0, 0.0)

@@ -409,3 +409,51 @@ def test_rigid_transforms_compose_and_invert() -> None:
     assert mount.offset == pytest.approx((1.0, 0.5, math.pi / 2), abs=1e-12)
     with pytest.raises(ValueError, match="cycle"):
         mount_in_base("a", "root", {"a": ("b", a), "b": ("a", b)})
+
+
+def test_an_explicit_offset_keeps_tfs_upside_down_unless_told(tmp_path: Path) -> None:
+    path = tmp_path / "roll"
+    mounts = [Mount("base_link", "laser", (0.2, 0.05, 0.3), roll(math.pi))]
+    write(path, BagSpec(mounts=mounts, odom_tf=("odom", "base_link")))
+    log = read_bag(path, laser_offset=(0.1, 0.0, 0.0))
+    assert log.laser_offset_source == "argument (upside down)"
+    assert log.scans[0].laser.offset == (0.1, 0.0, 0.0)
+    np.testing.assert_allclose(
+        beam_directions_in_base(path, laser_offset=(0.1, 0.0, 0.0)), -SWEEP, atol=1e-6
+    )
+    upright = dict(laser_offset=(0.1, 0.0, 0.0), laser_upside_down=False)
+    np.testing.assert_allclose(beam_directions_in_base(path, **upright), SWEEP, atol=1e-6)
+
+
+def test_upside_down_given_for_a_bag_without_tf(tmp_path: Path) -> None:
+    path = tmp_path / "bare"
+    write(path, BagSpec(odom_topic_child="base_link"))
+    log = read_bag(path, laser_upside_down=True)
+    assert log.laser_offset_source == "none found (zero) (upside down, as given)"
+    np.testing.assert_allclose(
+        beam_directions_in_base(path, laser_upside_down=True), -SWEEP, atol=1e-6
+    )
+    with pytest.raises(ValueError, match="laser_upside_down must be"):
+        read_bag(path, laser_upside_down="yes")  # type: ignore[arg-type]
+
+
+def test_cli_takes_a_negative_offset_and_an_upside_down_flag(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from fusion_slam.cli import main
+
+    path = tmp_path / "bare"
+    write(path, BagSpec(odom_topic_child="base_link"))
+    args = [
+        "run",
+        str(path),
+        "--scan-latency",
+        "0",
+        "--particles",
+        "2",
+        "--no-figure",
+        "--out",
+        str(tmp_path / "o"),
+    ]
+    assert main([*args, "--laser-offset", "-0.1,0,0", "--laser-upside-down", "yes"]) == 0
+    assert "laser offset from argument (upside down, as given)" in capsys.readouterr().out

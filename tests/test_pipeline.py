@@ -168,6 +168,8 @@ def test_build_config_precedence(tmp_path):
     [
         ("particles: 5\nlinearUpdate: 0.4\nlinear_update: 0.3\n", "mixes"),
         ("bogus: 1\n", "unknown"),
+        # a typo beside SlamConfig names is a typo, not a mix of the two styles
+        ("particles: 10\nfoo: 1\n", r"unknown parameter names \(neither .*\): \['foo'\]$"),
         ("fusion_slam:\n  linearUpdate: 1\n", "not SlamConfig fields"),
         ("slam_gmapping:\n  linear_update: 1\n", "not slam_gmapping parameters"),
         ("fusion_slam: {}\nother: 1\n", "no other top-level key"),

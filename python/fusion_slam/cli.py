@@ -40,13 +40,11 @@ from fusion_slam.pipeline.report import (
 )
 from fusion_slam.pipeline.sources import is_bag_path
 
-__all__ = ["main", "DEMO_WORLD", "DEMO_PARTICLES"]
+__all__ = ["main", "DEMO_WORLD"]
 
 PROG = "fusion-slam"
 DEMO_WORLD = "turtlebot3_house"
 """The simulator world ``fusion-slam demo`` maps."""
-DEMO_PARTICLES = 30
-"""Particles of ``fusion-slam demo`` (keeps it well under a minute on 2 cores)."""
 DEMO_FILES = ("trajectory", "truth", "map", "map_yaml", "figure", "summary")
 """Output roles ``fusion-slam demo`` writes (see :mod:`fusion_slam.io.outputs`)."""
 
@@ -111,6 +109,10 @@ def _laser_offset(text: str) -> tuple[float, float, float]:
             f"expected X,Y,YAW (three numbers: metres, metres, radians), got {text!r}"
         )
     return (values[0], values[1], values[2])
+
+
+def _yes_no(value: str | None) -> bool | None:
+    return None if value is None else value == "yes"
 
 
 def _method_list(text: str) -> list[str]:
@@ -294,7 +296,14 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
             metavar="X,Y,YAW",
             type=_laser_offset,
             help="a bag's laser pose on the robot in metres and radians, instead of the one tf "
-            "gives (the laser taken as upright)",
+            "gives (whether it is upside down still comes from tf; see --laser-upside-down)",
+        )
+        g.add_argument(
+            "--laser-upside-down",
+            choices=("yes", "no"),
+            default=None,
+            help="whether a bag's laser is mounted upside down (its beams sweep clockwise), "
+            "instead of what tf says (default: tf's; upright without tf)",
         )
         g.add_argument(
             "--carmen-odometry",
@@ -338,6 +347,16 @@ def _add_run_options(
     _add_advanced_options(p, bag_options=takes_input)
 
 
+def _add_method_option(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        default=None,
+        help="filter (default: the config file's, else fusion); 'improved' is fusion with "
+        "the fused weight and resampling off (Grisetti et al. 2007)",
+    )
+
+
 def _input_help() -> str:
     from fusion_slam.sim import Simulator
 
@@ -377,7 +396,8 @@ def build_parser() -> argparse.ArgumentParser:
         "trajectories), trajectory.tum, truth.tum and summary.json; prints the trajectory "
         "error against ground truth (and raw odometry's) and the compute time.",
     )
-    _add_run_options(demo, particles_default=DEMO_PARTICLES, takes_input=False)
+    _add_method_option(demo)
+    _add_run_options(demo, particles_default=None, takes_input=False)
     demo.set_defaults(handler=_cmd_demo)
 
     run = commands.add_parser(
@@ -392,13 +412,7 @@ def build_parser() -> argparse.ArgumentParser:
         "sim: inputs).",
     )
     run.add_argument("input", metavar="INPUT", help=_input_help())
-    run.add_argument(
-        "--method",
-        choices=METHODS,
-        default=None,
-        help="filter (default: the config file's, else fusion); 'improved' is fusion with "
-        "the fused weight and resampling off (Grisetti et al. 2007)",
-    )
+    _add_method_option(run)
     _add_run_options(run, particles_default=None, takes_input=True)
     run.set_defaults(handler=_cmd_run)
 
@@ -487,6 +501,7 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "odom_frame": getattr(args, "odom_frame", None),
         "tf_topic": getattr(args, "tf_topic", None),
         "laser_offset": getattr(args, "laser_offset", None),
+        "laser_upside_down": _yes_no(getattr(args, "laser_upside_down", None)),
         "carmen_odometry": getattr(args, "carmen_odometry", "auto"),
         "carmen_on_error": _carmen_on_error(args),
         "scan_latency": getattr(args, "scan_latency", "auto"),
@@ -514,6 +529,7 @@ def _open_input(spec: str, args: argparse.Namespace) -> Source:
         odom_frame=getattr(args, "odom_frame", None),
         tf_topic=getattr(args, "tf_topic", None),
         laser_offset=getattr(args, "laser_offset", None),
+        laser_upside_down=_yes_no(getattr(args, "laser_upside_down", None)),
         carmen_odometry=getattr(args, "carmen_odometry", "auto"),
         carmen_on_error=_carmen_on_error(args),
     )
@@ -577,14 +593,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     simulated = time.perf_counter() - start
     note(f"{source.description} (simulated in {simulated:.1f} s); mapping ...")
     kwargs = _pipeline_kwargs(args)
-    result = run_pipeline(source, method="fusion", **kwargs)
+    result = run_pipeline(source, method=args.method, **kwargs)
     out = Path(args.out)
     files, write_error = _write_before_printing(
         result, out, figure=not args.no_figure, files=DEMO_FILES
     )
     ate, odo = result.metrics.ate, result.odometry_metrics.ate
     print(
-        f"{DEMO_WORLD}: fusion filter, {result.config.particles} particles, "
+        f"{DEMO_WORLD}: {result.method} filter, {result.config.particles} particles, "
         f"{result.scans} scans over {source.scans[-1].stamp - source.scans[0].stamp:.0f} s "
         "of simulated driving"
     )
@@ -727,9 +743,39 @@ def _one_line(message: object) -> str:
     return text or "unknown error"
 
 
+_NUMBER_LIST_OPTIONS = ("--route", "--laser-offset")
+"""Options whose value is a list of numbers, which may start with a minus sign."""
+
+
+def _attach_negative_values(argv: list[str]) -> list[str]:
+    """``--route -2,-0.5;0,1`` → ``--route=-2,-0.5;0,1``: argparse takes a value that starts
+    with ``-`` and is not a single number for an option of its own."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        arg = argv[i]
+        value = argv[i + 1] if i + 1 < len(argv) else ""
+        if (
+            arg in _NUMBER_LIST_OPTIONS
+            and len(value) > 1
+            and value[0] == "-"
+            and value[1] in "0123456789."
+        ):
+            out.append(f"{arg}={value}")
+            i += 2
+            continue
+        if arg == "--":
+            out.extend(argv[i:])
+            break
+        out.append(arg)
+        i += 1
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Runs ``fusion-slam`` with ``argv`` (default: ``sys.argv[1:]``); returns the exit code."""
     parser = build_parser()
+    argv = _attach_negative_values(list(sys.argv[1:] if argv is None else argv))
     try:
         args = parser.parse_args(argv)
     except _UsageError as exc:

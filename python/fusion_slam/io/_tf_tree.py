@@ -125,5 +125,4 @@ def mount_in_base(
     yaw = float(wrap_angle(math.atan2(r[1, 0], r[0, 0])))
     upside_down = bool(r[2, 2] < 0.0)
     offset = (float(t.translation[0]), float(t.translation[1]), yaw)
-    described = f"tf {base} -> {frame}" + (" (upside down)" if upside_down else "")
-    return PlanarMount(offset, upside_down, described)
+    return PlanarMount(offset, upside_down, f"tf {base} -> {frame}")

@@ -12,15 +12,16 @@ Choices:
   message was recorded in the bag.
 - **Scans outside the odometry's time span** by more than ``max_extrapolation`` seconds are
   dropped (counted in :attr:`BagLog.dropped_scans`); closer ones get the first/last pose.
-- **Laser mounting pose** is ``laser_offset`` when given (the laser then taken as upright),
-  else the transform from the base frame to the scan's ``frame_id`` through the tf tree (from
-  ``/tf_static``, or a ``/tf`` transform other than the odometry's, taken as constant at its
-  first value), composed in 3-D (:mod:`fusion_slam.io._tf_tree`): a laser whose z axis points
-  down (a roll or pitch of 180°) is upside down, and its scans get reversed beam angles (a
-  negated ``angle_min`` and ``angle_increment``); one tilted more than 5° is refused. With no
-  transform for the laser's frame in the bag the offset is zero. A transform that exists but
-  cannot be joined to the robot's frame is an error, not a silent zero. The source is reported
-  in :attr:`BagLog.laser_offset_source`.
+- **Laser mounting pose** is ``laser_offset`` when given, else the transform from the base
+  frame to the scan's ``frame_id`` through the tf tree (from ``/tf_static``, or a ``/tf``
+  transform other than the odometry's, taken as constant at its first value), composed in 3-D
+  (:mod:`fusion_slam.io._tf_tree`): a laser whose z axis points down (a roll or pitch of 180°)
+  is upside down, and its scans get reversed beam angles (a negated ``angle_min`` and
+  ``angle_increment``); one tilted more than 5° is refused. With no transform for the laser's
+  frame in the bag the offset is zero. A transform that exists but cannot be joined to the
+  robot's frame is an error, not a silent zero. Whether the laser is upside down comes from tf
+  too, even with ``laser_offset``, unless ``laser_upside_down`` says. The source is reported in
+  :attr:`BagLog.laser_offset_source`.
 - **tf** is read from ``/tf`` and ``/tf_static`` (``tf_topic`` and ``tf_topic + "_static"``
   for a namespaced robot), as ``tf2_msgs/TFMessage`` or ROS 1's older ``tf/tfMessage``.
 - **Odometry** poses are projected on the plane (x, y, yaw); z, roll and pitch are ignored.
@@ -127,7 +128,14 @@ def _pick(kind: str, candidates: list[str], requested: str | None) -> str | None
             )
         return requested
     if len(candidates) > 1:
-        raise ValueError(f"several {kind} topics, choose one: {sorted(candidates)}")
+        option = {
+            "LaserScan": "scan_topic= (--scan-topic)",
+            "Odometry": "odom_topic= (--odom-topic)",
+        }
+        raise ValueError(
+            f"several {kind} topics, choose one with {option.get(kind, 'its topic')}: "
+            f"{sorted(candidates)}"
+        )
     return candidates[0] if candidates else None
 
 
@@ -141,6 +149,7 @@ def read_bag(
     base_frame: str | None = None,
     tf_topic: str = "/tf",
     laser_offset: tuple[float, float, float] | None = None,
+    laser_upside_down: bool | None = None,
     max_extrapolation: float = 0.1,
 ) -> BagLog:
     """Read laser scans and odometry from a ROS 1 or ROS 2 bag.
@@ -157,8 +166,9 @@ def read_bag(
             single child on tf. With an Odometry topic, its ``child_frame_id`` by default.
         tf_topic: the tf topic; its static transforms are on ``tf_topic + "_static"``
             (``"/robot1/tf"`` reads ``/robot1/tf_static`` too).
-        laser_offset: the laser's pose on the robot (x m, y m, yaw rad), overriding tf; the
-            laser is then taken as upright.
+        laser_offset: the laser's pose on the robot (x m, y m, yaw rad), overriding tf's.
+        laser_upside_down: whether the laser is mounted upside down (its beams sweep
+            clockwise in the robot's frame); ``None``: as tf says, upright without tf.
         max_extrapolation: seconds a scan may lie outside the odometry's span (else dropped).
 
     Raises:
@@ -173,6 +183,10 @@ def read_bag(
         raise ValueError(f"max_extrapolation must be >= 0 seconds, got {max_extrapolation}")
     if laser_offset is not None:
         laser_offset = _checked_offset(laser_offset)
+    if laser_upside_down not in (None, True, False):
+        raise ValueError(
+            f"laser_upside_down must be True, False or None, got {laser_upside_down!r}"
+        )
     bag_path = Path(path)
     if not bag_path.exists():
         raise FileNotFoundError(f"no bag at {bag_path}")
@@ -276,26 +290,31 @@ def read_bag(
     specs: dict[tuple[Any, ...], LaserSpec] = {}
     mounts: dict[str, PlanarMount | None] = {}
     scans: list[LaserScanRecord] = []
-    offset_source = "argument" if laser_offset is not None else ""
+    offset_source = ""
     for i, (stamp, msg) in enumerate(raw_scans):
         if not inside[i]:
             continue
         frame = _frame(msg.header.frame_id)
-        upside_down = False
+        if frame not in mounts:
+            try:
+                mounts[frame] = _laser_mount(parents, base, frame, odometry_described)
+            except ValueError as exc:
+                if laser_offset is None:
+                    raise ValueError(f"{bag_path}: {exc}") from None
+                mounts[frame] = None  # the argument stands in for a transform tf cannot give
+        mount = mounts[frame]
+        tf_upside_down = mount is not None and mount.upside_down
+        upside_down = tf_upside_down if laser_upside_down is None else laser_upside_down
         if laser_offset is not None:
             offset = laser_offset
+            offset_source = "argument"
+        elif mount is None:
+            offset, offset_source = (0.0, 0.0, 0.0), "none found (zero)"
         else:
-            if frame not in mounts:
-                try:
-                    mounts[frame] = _laser_mount(parents, base, frame, odometry_described)
-                except ValueError as exc:
-                    raise ValueError(f"{bag_path}: {exc}") from None
-            mount = mounts[frame]
-            if mount is None:
-                offset, offset_source = (0.0, 0.0, 0.0), "none found (zero)"
-            else:
-                offset, offset_source = mount.offset, mount.description
-                upside_down = mount.upside_down
+            offset, offset_source = mount.offset, mount.description
+        if upside_down:
+            given = laser_upside_down is not None
+            offset_source += " (upside down" + (", as given)" if given else ")")
         ranges = np.asarray(msg.ranges, dtype=np.float32)
         angle_min, increment = float(msg.angle_min), float(msg.angle_increment)
         if upside_down:
@@ -370,7 +389,7 @@ def _tf_odometry_frames(
     else:
         odom = "odom"
     children = sorted(c for p, c in dynamic if p == odom)
-    hint = "pass odom_frame= and base_frame= (--odom-frame, --base-frame)"
+    hint = "pass odom_frame= or base_frame= (--odom-frame or --base-frame)"
     if not children:
         raise ValueError(
             f"{bag_path}: no {tf_topic} transform from the odometry frame {odom!r}; the "

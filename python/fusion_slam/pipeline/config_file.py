@@ -117,6 +117,12 @@ def load_config_file(path: str | os.PathLike[str]) -> tuple[str, dict[str, Any]]
         elif names <= _GMAPPING_NAMES:
             style = "gmapping"
         else:
+            neither = sorted(names - _SLAM_NAMES - _GMAPPING_NAMES)
+            if neither:  # a typo, most likely: name it rather than call it a mix
+                raise InputError(
+                    f"{file}: unknown parameter names (neither SlamConfig fields nor "
+                    f"slam_gmapping parameters): {neither}"
+                )
             unknown_slam = sorted(names - _SLAM_NAMES)
             unknown_gmapping = sorted(names - _GMAPPING_NAMES)
             hint = (

@@ -242,7 +242,10 @@ def result_table(result: PipelineResult) -> str:
             ),
         ]
     if not rows:
-        return "no ground truth: give --relations FILE, or use a sim:WORLD input"
+        return (
+            "no ground truth: give --relations FILE, or use a sim:WORLD input, or score "
+            "trajectory.tum later with `fusion-slam eval trajectory.tum --truth FILE.tum`"
+        )
     table = format_table(("metric", result.method, "raw odometry"), rows)
     if result.source.kind == "carmen":
         table += (

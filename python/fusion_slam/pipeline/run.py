@@ -243,6 +243,7 @@ def run_pipeline(
     odom_frame: str | None = None,
     tf_topic: str | None = None,
     laser_offset: tuple[float, float, float] | None = None,
+    laser_upside_down: bool | None = None,
     scan_latency: float | str = "auto",
     progress: bool = False,
 ) -> PipelineResult:
@@ -266,8 +267,9 @@ def run_pipeline(
         sim_seed: the simulator's seed (``None`` = ``seed``, else 0).
         scan_topic, odom_topic: a bag's LaserScan and Odometry topics (``None``: the only one).
         base_frame: a bag's robot frame for odometry from ``/tf`` (``None``: the only one).
-        odom_frame, tf_topic, laser_offset: a bag's odometry frame on tf, its tf topic and
-            the laser's pose on the robot (see :func:`~fusion_slam.pipeline.open_source`).
+        odom_frame, tf_topic, laser_offset, laser_upside_down: a bag's odometry frame on
+            tf, its tf topic, the laser's pose on the robot and whether it is upside down
+            (see :func:`~fusion_slam.pipeline.open_source`).
         carmen_odometry: a CARMEN log's scan odometry: ``auto``, ``interpolate`` or
             ``as_logged`` (see :func:`fusion_slam.io.read_carmen`).
         carmen_on_error: ``raise`` (a malformed line of a CARMEN log is an error) or
@@ -308,6 +310,7 @@ def run_pipeline(
             odom_frame=odom_frame,
             tf_topic=tf_topic,
             laser_offset=laser_offset,
+            laser_upside_down=laser_upside_down,
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part

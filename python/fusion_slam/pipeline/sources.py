@@ -56,6 +56,7 @@ class BagOptions:
         odom_frame, base_frame: the odometry and robot frames for odometry from tf.
         tf_topic: the tf topic (``/tf``); its static transforms on ``tf_topic + "_static"``.
         laser_offset: the laser's pose on the robot (x m, y m, yaw rad), overriding tf.
+        laser_upside_down: whether the laser is upside down, overriding tf.
     """
 
     scan_topic: str | None = None
@@ -64,6 +65,7 @@ class BagOptions:
     base_frame: str | None = None
     tf_topic: str | None = None
     laser_offset: tuple[float, float, float] | None = None
+    laser_upside_down: bool | None = None
 
     def given(self) -> dict[str, bool]:
         """Which options were given, by name (for the warning on a non-bag input)."""
@@ -221,6 +223,7 @@ def _open_bag(path: Path, name: str, options: BagOptions) -> Source:
             base_frame=options.base_frame,
             tf_topic=options.tf_topic or "/tf",
             laser_offset=options.laser_offset,
+            laser_upside_down=options.laser_upside_down,
         )
     except ImportError as exc:
         raise InputError(str(exc).splitlines()[0]) from None
@@ -342,6 +345,7 @@ def open_source(
     odom_frame: str | None = None,
     tf_topic: str | None = None,
     laser_offset: tuple[float, float, float] | None = None,
+    laser_upside_down: bool | None = None,
 ) -> Source:
     """Read or simulate an input (see the module docs).
 
@@ -360,6 +364,8 @@ def open_source(
         tf_topic: a bag's tf topic (``None``: ``/tf``); bags only.
         laser_offset: a bag's laser pose on the robot (x m, y m, yaw rad) instead of tf's;
             bags only.
+        laser_upside_down: whether a bag's laser is upside down, instead of what tf says;
+            bags only.
         carmen_odometry: ``auto``, ``interpolate`` or ``as_logged``: the scans' odometry in a
             CARMEN log (see :func:`fusion_slam.io.read_carmen`); CARMEN logs only.
         carmen_on_error: ``raise`` (stop at a malformed line) or ``skip`` (skip and count
@@ -368,7 +374,9 @@ def open_source(
     Raises:
         InputError: missing file, unreadable or wrong format, unknown world, no scans.
     """
-    bag = BagOptions(scan_topic, odom_topic, odom_frame, base_frame, tf_topic, laser_offset)
+    bag = BagOptions(
+        scan_topic, odom_topic, odom_frame, base_frame, tf_topic, laser_offset, laser_upside_down
+    )
     bag_options = bag.given()
     if spec.startswith(SIM_PREFIX):
         _warn_ignored(bag_options, "bag", spec)
