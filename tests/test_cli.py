@@ -805,3 +805,14 @@ def test_demo_takes_the_config_files_particles_and_method(capsys, tmp_path):
     )  # fmt: skip
     assert code == 0, err
     assert "turtlebot3_house: fusion filter, 4 particles" in out
+
+
+def test_waypoints_the_simulated_robot_gives_up_on_are_named(capsys, tmp_path):
+    # From the spawn (-2, -0.5) the straight line to (0, -1.5) runs into the pillar at
+    # (-1.1, -1.1); the follower does not plan around it, so both later waypoints are skipped.
+    code, _, err = _run(
+        capsys, "run", "sim:turtlebot3_world", "--route=-2,-0.5;0,-1.5;1.5,0", *_FAST,
+        "--out", str(tmp_path / "w"),
+    )  # fmt: skip
+    assert code == 0, err
+    assert "gave up on 2 waypoint(s), (0, -1.5), (1.5, 0)" in err

@@ -16,10 +16,10 @@ def _python_blocks() -> list[str]:
     return re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
 
 
-def test_readme_has_both_examples():
+def test_readme_has_the_three_examples():
     blocks = _python_blocks()
-    assert len(blocks) == 2
-    assert "read_carmen" in blocks[0] and "Simulator" in blocks[1]
+    assert len(blocks) == 3
+    assert "read_carmen" in blocks[0] and "Simulator" in blocks[1] and "read_bag" in blocks[2]
 
 
 def test_readme_log_example(tmp_path, monkeypatch):
@@ -44,3 +44,27 @@ def test_readme_simulator_example():
     # What it prints: the final estimate, close to the simulator's ground truth.
     pose, truth = scope["pose"], scope["frame"].truth  # type: ignore[attr-defined]
     assert abs(complex(pose[0] - truth[0], pose[1] - truth[1])) < 0.3, (pose, truth)
+
+
+def test_readme_bag_example(tmp_path, monkeypatch):
+    import math
+
+    import pytest
+
+    pytest.importorskip("rosbags", reason="rosbags not installed: pip install fusion-slam[bags]")
+    from _bag_writer import BagSpec, Mount, roll, write
+
+    # An upside-down laser on a ROS 1 bag, odometry on /tf only: what the snippet prints says so.
+    spec = BagSpec(
+        ros1=True,
+        mounts=[Mount("base_link", "laser", (0.2, 0.0, 0.3), roll(math.pi))],
+        odom_tf=("odom", "base_link"),
+    )
+    write(tmp_path / "run.bag", spec)
+    monkeypatch.chdir(tmp_path)
+    scope: dict[str, object] = {}
+    exec(compile(_python_blocks()[2], "README.md", "exec"), scope)
+    bag = scope["bag"]
+    assert bag.odometry_source == "/tf odom -> base_link"  # type: ignore[attr-defined]
+    assert bag.laser_offset_source == "tf base_link -> laser (upside down)"  # type: ignore[attr-defined]
+    assert scope["slam"].steps == len(bag.scans) == 5  # type: ignore[attr-defined]

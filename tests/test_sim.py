@@ -182,6 +182,7 @@ def test_exploration_route_completes_and_closes_a_loop(world):
     length = np.hypot(*np.diff(truth[:, :2], axis=0).T).sum()
     assert stamps[-1] < 2 * length / 0.2 + 120.0
     assert np.hypot(*(truth[-1, :2] - sim.explore_route[-1])) < 0.06
+    assert sim.skipped_waypoints == []  # the built-in routes are drivable
     assert sim.distance_to_surface(truth[:, :2]).min() > BODY_RADIUS + 0.05
     # Loop closure: a place passed again more than 60 s later, within 0.5 m.
     step = 5
@@ -334,3 +335,16 @@ def test_bad_input_raises_clear_errors(tmp_path):
         sim.scan_at((0.0, 0.0, 0.0), index=1.7)
     with pytest.raises(ValueError, match="laser_message"):
         sim.write_carmen(tmp_path / "x.clf", [], laser_message="json")
+
+
+def test_skipped_waypoints_of_the_last_run():
+    sim = Simulator("turtlebot3_world")
+    assert sim.skipped_waypoints == []
+    route = [(-2.0, -0.5), (0.0, -1.5), (1.5, 0.0)]  # the first leg hits the pillar
+    frames = list(sim.run(route=route))
+    assert sim.skipped_waypoints == [(0.0, -1.5), (1.5, 0.0)]
+    truth = np.array([f.truth for f in frames])
+    # it stopped at the pillar (-1.1, -1.1), never near the skipped waypoints
+    assert np.hypot(truth[:, 0] - 0.0, truth[:, 1] + 1.5).min() > 0.5
+    list(sim.run(route=[(-1.5, -0.5)]))
+    assert sim.skipped_waypoints == []

@@ -142,6 +142,8 @@ class Simulator:
             controller=dict(controller) if controller is not None else None,
         )
         self._core = _core.Simulator(**self._args)
+        self._last_run: _core.Simulator | None = None
+        self._last_waypoints: list[tuple[float, float]] = []
 
     @staticmethod
     def worlds() -> list[str]:
@@ -167,6 +169,15 @@ class Simulator:
     def explore_route(self) -> list[tuple[float, float]] | None:
         """The world's exploration route (waypoints, metres), ``None`` if it has none."""
         return self._core.explore_route
+
+    @property
+    def skipped_waypoints(self) -> list[tuple[float, float]]:
+        """The waypoints (x m, y m) the last :meth:`run` gave up on so far: the robot made no
+        progress towards them for ``stall_timeout`` seconds (the follower does not plan around
+        obstacles). Empty before any run."""
+        if self._last_run is None:
+            return []
+        return [self._last_waypoints[i] for i in self._last_run.skipped_waypoints]
 
     @property
     def seed(self) -> int:
@@ -235,6 +246,10 @@ class Simulator:
             raise ValueError(f"batch must be an int >= 1, got {batch!r}")
         core = _core.Simulator(**self._args)
         core.start(waypoints, duration)
+        self._last_run = core
+        self._last_waypoints = [
+            (float(x), float(y)) for x, y in (waypoints or self.explore_route or [])
+        ]
         return self._frames(core, int(batch))
 
     @staticmethod

@@ -15,13 +15,16 @@ from fusion_slam.io.carmen import (
     write_carmen_corrected,
 )
 from fusion_slam.io.records import LaserScanRecord
+from fusion_slam.io.rosbag import BagLog, read_bag  # rosbags is imported only when reading
 from fusion_slam.io.tum import read_tum, write_tum
 
 __all__ = [
+    "BagLog",
     "CarmenLog",
     "LaserScanRecord",
     "iter_carmen_scans",
     "monotone_stamps",
+    "read_bag",
     "read_carmen",
     "read_tum",
     "write_carmen_corrected",

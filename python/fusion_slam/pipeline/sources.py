@@ -314,6 +314,16 @@ def _open_sim(
         raise InputError(f"{name}: {exc}") from None
     if not scans:
         raise InputError(f"{name}: the simulation produced no scans")
+    skipped = sim.skipped_waypoints
+    if skipped:
+        points = ", ".join(f"({x:g}, {y:g})" for x, y in skipped)
+        warnings.warn(
+            f"{name}: the robot gave up on {len(skipped)} waypoint(s), {points}: no progress "
+            "towards them for the stall timeout (the route follower drives straight at each "
+            "waypoint and does not plan around obstacles)",
+            UserWarning,
+            stacklevel=3,
+        )
     return Source(
         name=name,
         kind="sim",
