@@ -321,3 +321,22 @@ def test_cli_takes_a_negative_offset_and_an_upside_down_flag(
     ]
     assert main([*args, "--laser-offset", "-0.1,0,0", "--laser-upside-down", "yes"]) == 0
     assert "laser offset from argument (upside down, as given)" in capsys.readouterr().out
+
+
+def test_a_non_finite_odometry_transform_on_tf_is_skipped_too(tmp_path: Path) -> None:
+    path = tmp_path / "nan_tf"
+    mounts = [Mount("base_link", "laser", (0.1, 0.0, 0.0), yaw(0.0))]
+    write(path, BagSpec(mounts=mounts, odom_tf=("odom", "base_link"), nan_odometry_at=0))
+    log = read_bag(path)
+    assert log.skipped_odometry == 1 and log.odometry.shape == (10, 4)
+    assert log.scans[0].laser.offset == pytest.approx((0.1, 0.0, 0.0))
+
+
+def test_a_mount_with_a_non_finite_translation_is_refused(tmp_path: Path) -> None:
+    path = tmp_path / "nan_mount"
+    mounts = [Mount("base_link", "laser", (math.nan, 0.0, 0.0), yaw(0.0))]
+    write(path, BagSpec(mounts=mounts, odom_tf=("odom", "base_link")))
+    with pytest.raises(
+        ValueError, match=r"tf base_link -> laser: a transform's translation .* not finite"
+    ):
+        read_bag(path)

@@ -47,6 +47,8 @@ class Rigid3:
             ]
         )
         t = np.array([translation.x, translation.y, translation.z], dtype=np.float64)
+        if not np.isfinite(t).all():
+            raise ValueError(f"a transform's translation {tuple(t.tolist())} is not finite")
         return Rigid3(r, t)
 
     @staticmethod

@@ -251,7 +251,10 @@ def read_bag(
                         )
                     )
                     if pair not in first_dynamic:
-                        first_dynamic[pair] = _rigid(tf, bag_path)
+                        try:  # a broken one (e.g. odometry with a NaN pose) waits for the next
+                            first_dynamic[pair] = _rigid(tf, bag_path)
+                        except ValueError:
+                            pass
 
     if not raw_scans:
         raise ValueError(f"{bag_path}: topic {scan_name} has no messages")
