@@ -48,6 +48,7 @@ class BagSpec:
     odom_topic_child: str | None = None  # odometry on /odom with this child_frame_id
     odom_tf: tuple[str, str] | None = None  # odometry as a tf transform parent -> child
     tf_topic: str = "/tf"
+    static_topic: str | None = None  # where the mounts go (default: tf_topic + "_static")
     tf_type: str = TF2
     laser_frame: str = "laser"
     nan_odometry_at: int | None = None  # index of an odometry message with a NaN x
@@ -92,7 +93,8 @@ def write(path: Path, spec: BagSpec) -> None:
     with writer:
         scan_conn = writer.add_connection("/scan", SCAN, typestore=ts)
         tf_conn = writer.add_connection(spec.tf_topic, spec.tf_type, typestore=ts)
-        static_conn = writer.add_connection(spec.tf_topic + "_static", spec.tf_type, typestore=ts)
+        static_topic = spec.static_topic or spec.tf_topic + "_static"
+        static_conn = writer.add_connection(static_topic, spec.tf_type, typestore=ts)
         odom_conn = (
             writer.add_connection("/odom", ODOM, typestore=ts)
             if spec.odom_topic_child is not None

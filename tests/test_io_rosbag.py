@@ -269,7 +269,7 @@ def test_cli_says_when_the_laser_offset_is_assumed_zero(
     write_bag(path, ros1=False, use_tf=False)  # /odom only: no base -> laser transform
     args = ["run", str(path), "--scan-latency", "0", "--particles", "2", "--out", str(tmp_path)]
     assert main(args) == 0
-    assert "the laser is taken to sit at the robot's origin" in capsys.readouterr().err
+    assert "the laser is taken to sit upright at the robot's origin" in capsys.readouterr().err
 
 
 def test_damaged_bag_is_a_value_error(tmp_path: Path) -> None:

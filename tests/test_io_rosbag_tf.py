@@ -154,9 +154,12 @@ def test_odometry_frame_with_another_name(tmp_path: Path) -> None:
     path = tmp_path / "combined"
     mounts = [Mount("base_footprint", "laser", (0.0, 0.0, 0.0), yaw(0.0))]
     write(path, BagSpec(mounts=mounts, odom_tf=("odom_combined", "base_footprint")))
-    with pytest.raises(ValueError, match=r"odom_combined -> base_footprint.*--odom-frame"):
-        read_bag(path)
-    for kwargs in ({"odom_frame": "odom_combined"}, {"base_frame": "base_footprint"}):
+    # The one moving transform is the odometry; a wrong frame named by hand is refused.
+    with pytest.raises(
+        ValueError, match=r"the /tf transforms are: odom_combined -> base_footprint"
+    ):
+        read_bag(path, odom_frame="odom")
+    for kwargs in ({}, {"odom_frame": "odom_combined"}, {"base_frame": "base_footprint"}):
         log = read_bag(path, **kwargs)
         assert log.odometry_source == "/tf odom_combined -> base_footprint", kwargs
         assert log.scans[2].odom == pytest.approx(odom_pose(100.45), abs=1e-6)
@@ -340,3 +343,23 @@ def test_a_mount_with_a_non_finite_translation_is_refused(tmp_path: Path) -> Non
         ValueError, match=r"tf base_link -> laser: a transform's translation .* not finite"
     ):
         read_bag(path)
+
+
+def test_namespaced_tf_with_the_mounts_on_the_global_tf_static(tmp_path: Path) -> None:
+    path = tmp_path / "nsg"
+    mounts = [Mount("robot1/base_link", "robot1/laser", (-0.1, 0.0, 0.0), roll(math.pi))]
+    spec = BagSpec(
+        mounts=mounts,
+        odom_tf=("robot1/odom", "robot1/base_link"),
+        tf_topic="/robot1/tf",
+        static_topic="/tf_static",
+        laser_frame="robot1/laser",
+    )
+    write(path, spec)
+    # no leading slash, and the odometry frame found as the one moving transform there is
+    log = read_bag(path, tf_topic="robot1/tf")
+    assert log.odometry_source == "/robot1/tf robot1/odom -> robot1/base_link"
+    assert log.laser_offset_source == "tf robot1/base_link -> robot1/laser (upside down)"
+    assert log.scans[0].laser.offset == pytest.approx((-0.1, 0.0, 0.0), abs=1e-12)
+    flipped = read_bag(path, tf_topic="/robot1/tf", laser_upside_down=False)
+    assert flipped.laser_offset_source.endswith("(upright, as given)")

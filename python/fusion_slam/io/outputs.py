@@ -7,7 +7,7 @@
 | ``truth.tum`` | the true pose of every scan (only with ground truth) |
 | ``corrected.clf`` | CARMEN log of the scans with the corrected poses (original stamps); |
 |  | only for a FLASER beam geometry (180° fans), the only one its FLASER lines can carry; |
-|  | when it is not written a warning says why |
+|  | for a CARMEN input, a warning says why not |
 | ``map.pgm``, ``map.yaml`` | the best particle's map, ROS map_server format |
 | ``map.png`` | the map with the estimated (and true, and odometry) trajectory |
 | ``diagnostics.csv`` | the filter's per-step diagnostics |

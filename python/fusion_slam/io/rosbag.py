@@ -22,8 +22,10 @@ Choices:
   robot's frame is an error, not a silent zero. Whether the laser is upside down comes from tf
   too, even with ``laser_offset``, unless ``laser_upside_down`` says. The source is reported in
   :attr:`BagLog.laser_offset_source`.
-- **tf** is read from ``/tf`` and ``/tf_static`` (``tf_topic`` and ``tf_topic + "_static"``
-  for a namespaced robot), as ``tf2_msgs/TFMessage`` or ROS 1's older ``tf/tfMessage``.
+- **tf** is read from ``/tf`` and ``/tf_static`` (``tf_topic``, ``tf_topic + "_static"`` and
+  ``/tf_static`` for a namespaced robot), as ``tf2_msgs/TFMessage`` or ROS 1's older
+  ``tf/tfMessage``. With no ``odom`` frame on tf and one moving transform only, that one is
+  the odometry.
 - **Odometry** poses are projected on the plane (x, y, yaw); z, roll and pitch are ignored.
   Messages with a non-finite pose are skipped and counted (:attr:`BagLog.skipped_odometry`).
 """
@@ -164,8 +166,8 @@ def read_bag(
             ``base_frame`` on tf when it has one, else ``odom``).
         base_frame: the robot's frame for ``"tf"``; auto-detected when ``odom_frame`` has a
             single child on tf. With an Odometry topic, its ``child_frame_id`` by default.
-        tf_topic: the tf topic; its static transforms are on ``tf_topic + "_static"``
-            (``"/robot1/tf"`` reads ``/robot1/tf_static`` too).
+        tf_topic: the tf topic; its static transforms are on ``tf_topic + "_static"`` or
+            ``/tf_static`` (``"/robot1/tf"`` reads ``/robot1/tf_static`` and ``/tf_static``).
         laser_offset: the laser's pose on the robot (x m, y m, yaw rad), overriding tf's.
         laser_upside_down: whether the laser is mounted upside down (its beams sweep
             clockwise in the robot's frame); ``None``: as tf says, upright without tf.
@@ -190,7 +192,10 @@ def read_bag(
     bag_path = Path(path)
     if not bag_path.exists():
         raise FileNotFoundError(f"no bag at {bag_path}")
-    tf_static_topic = tf_topic + "_static"
+    if not tf_topic.startswith("/"):
+        tf_topic = "/" + tf_topic  # bags store topics with their leading slash
+    # A namespaced robot's static transforms may be on its own tf_static or on the global one.
+    tf_static_topics = {tf_topic + "_static", "/tf_static"}
 
     typestore = get_typestore(stores.LATEST)
     with _as_value_errors(bag_path), any_reader([bag_path], default_typestore=typestore) as reader:
@@ -208,7 +213,7 @@ def read_bag(
             if odom_name is None and odometry == "topic":
                 raise ValueError(f"{bag_path}: no nav_msgs/Odometry topic in the bag")
         all_tf = sorted({t for kind in TF_MESSAGES for t in by_type.get(kind, [])})
-        tf_topics = [t for t in all_tf if t in (tf_topic, tf_static_topic)]
+        tf_topics = [t for t in all_tf if t == tf_topic or t in tf_static_topics]
         if odom_name is None and tf_topic not in tf_topics:
             what = (
                 f"no {tf_topic} topic"
@@ -240,7 +245,7 @@ def read_bag(
             else:
                 for tf in msg.transforms:
                     parent, child = _frame(tf.header.frame_id), _frame(tf.child_frame_id)
-                    if conn.topic == tf_static_topic:
+                    if conn.topic in tf_static_topics:
                         static[child] = (parent, _rigid(tf, bag_path))
                         continue
                     pair = (parent, child)
@@ -315,9 +320,10 @@ def read_bag(
             offset, offset_source = (0.0, 0.0, 0.0), "none found (zero)"
         else:
             offset, offset_source = mount.offset, mount.description
-        if upside_down:
-            given = laser_upside_down is not None
-            offset_source += " (upside down" + (", as given)" if given else ")")
+        if laser_upside_down is not None:
+            offset_source += " (upside down, as given)" if upside_down else " (upright, as given)"
+        elif upside_down:
+            offset_source += " (upside down)"
         ranges = np.asarray(msg.ranges, dtype=np.float32)
         angle_min, increment = float(msg.angle_min), float(msg.angle_increment)
         if upside_down:
@@ -389,6 +395,8 @@ def _tf_odometry_frames(
         odom = _frame(odom_frame)
     elif base is not None and len({p for p, c in dynamic if c == base}) == 1:
         odom = next(p for p, c in dynamic if c == base)
+    elif base is None and not any(p == "odom" for p, _ in dynamic) and len(dynamic) == 1:
+        odom = next(iter(dynamic))[0]  # the one moving transform there is
     else:
         odom = "odom"
     children = sorted(c for p, c in dynamic if p == odom)

@@ -254,8 +254,9 @@ def _open_bag(path: Path, name: str, options: BagOptions) -> Source:
     if bag.laser_offset_source.startswith("none"):
         tf = options.tf_topic or "/tf"
         warnings.warn(
-            f"{name}: no base -> laser transform found on {tf}_static or {tf}; the laser is "
-            "taken to sit at the robot's origin (zero offset; --laser-offset X,Y,YAW sets it)",
+            f"{name}: no transform of the laser's frame found on {tf}, {tf}_static or "
+            "/tf_static; the laser is taken to sit upright at the robot's origin "
+            "(--laser-offset X,Y,YAW and --laser-upside-down yes|no set it)",
             UserWarning,
             stacklevel=3,
         )
@@ -270,7 +271,7 @@ def _open_bag(path: Path, name: str, options: BagOptions) -> Source:
             f"ROS bag: {len(bag.scans)} scans on {bag.scan_topic}, odometry from "
             f"{bag.odometry_source}, "
             + (
-                "laser offset zero (no base -> laser transform in the bag)"
+                "laser offset zero (no transform of the laser's frame found)"
                 if bag.laser_offset_source.startswith("none")
                 else f"laser offset from {bag.laser_offset_source}"
             )
