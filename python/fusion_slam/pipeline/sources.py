@@ -54,7 +54,8 @@ class BagOptions:
     Attributes:
         scan_topic, odom_topic: the LaserScan and Odometry topics (the only one there is).
         odom_frame, base_frame: the odometry and robot frames for odometry from tf.
-        tf_topic: the tf topic (``/tf``); its static transforms on ``tf_topic + "_static"``.
+        tf_topic: the tf topic (``/tf``); static transforms are read from
+            ``tf_topic + "_static"`` and ``/tf_static``.
         laser_offset: the laser's pose on the robot (x m, y m, yaw rad), overriding tf.
         laser_upside_down: whether the laser is upside down, overriding tf.
     """
