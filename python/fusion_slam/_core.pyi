@@ -28,18 +28,15 @@ class Filter:
         """An independent copy in the current state (its own worker pool)."""
     def __deepcopy__(self, memo: Any) -> Filter: ...
     def step(
-        self, ranges: npt.NDArray[np.float64], odom: tuple[float, float, float], stamp: float
-    ) -> tuple[float, float, float]:
-        """Processes one scan; returns the best pose (x m, y m, theta rad). Releases the GIL."""
-    def step_with_laser(
         self,
         ranges: npt.NDArray[np.float64],
         odom: tuple[float, float, float],
         stamp: float,
-        laser: tuple[float, float, int, float, float, float, float, float],
+        laser: tuple[float, float, int, float, float, float, float, float] | None = None,
     ) -> tuple[float, float, float]:
-        """``step`` with this scan's laser geometry (the tuple of ``Filter``), which becomes
-        the filter's; a refused step keeps the old one."""
+        """Processes one scan; returns the best pose (x m, y m, theta rad). Releases the GIL.
+        ``laser`` (the tuple of ``Filter``) is this scan's geometry when it differs; it
+        becomes the filter's, and a refused step keeps the old one."""
     def validate_step(
         self, ranges: npt.NDArray[np.float64], odom: tuple[float, float, float], stamp: float
     ) -> None: ...

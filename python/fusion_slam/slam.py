@@ -231,11 +231,9 @@ class FusionSlam:
                 raise ValueError(f"stamp must be finite, got {t}")
         if self._last_stamp is not None and t < self._last_stamp:
             raise ValueError(f"stamps must not decrease: got {t} s after {self._last_stamp} s")
-        values = np.ascontiguousarray(arr, dtype=np.float64)
-        if new_laser is None:
-            x, y, th = self._core.step(values, o, t)
-        else:
-            x, y, th = self._core.step_with_laser(values, o, t, _geometry(new_laser))
+        geometry = None if new_laser is None else _geometry(new_laser)
+        x, y, th = self._core.step(np.ascontiguousarray(arr, dtype=np.float64), o, t, geometry)
+        if new_laser is not None:
             self._laser = new_laser
         self._last_stamp = t
         return Pose(x, y, th)

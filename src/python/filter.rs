@@ -120,11 +120,12 @@ fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<SlamConfig> {
     Ok(c)
 }
 
-/// The laser tuple of `Filter(...)`: angle_min rad, angle_increment rad, count, range_min m,
-/// range_max m, offset x m, y m, yaw rad.
-fn laser_geometry(
-    laser: (f64, f64, usize, f64, f64, f64, f64, f64),
-) -> Result<LaserGeometry, SlamError> {
+/// The laser tuple of `Filter(...)` and `step`: angle_min rad, angle_increment rad, count,
+/// range_min m, range_max m, offset x m, y m, yaw rad.
+type LaserTuple = (f64, f64, usize, f64, f64, f64, f64, f64);
+
+/// The geometry a [`LaserTuple`] describes, checked.
+fn laser_geometry(laser: LaserTuple) -> Result<LaserGeometry, SlamError> {
     let (amin, ainc, count, rmin, rmax, ox, oy, ot) = laser;
     LaserGeometry::new(amin, ainc, count, rmin, rmax, Pose2::new(ox, oy, ot))
 }
@@ -189,7 +190,7 @@ impl PyFilter {
     #[pyo3(signature = (config, laser, initial_pose=None))]
     fn new(
         config: &Bound<'_, PyDict>,
-        laser: (f64, f64, usize, f64, f64, f64, f64, f64),
+        laser: LaserTuple,
         initial_pose: Option<(f64, f64, f64)>,
     ) -> PyResult<Self> {
         let config = config_from_dict(config)?;
@@ -202,40 +203,30 @@ impl PyFilter {
     }
 
     /// Processes one scan (float64 ranges, metres) at odometry pose `odom` and time `stamp`
-    /// (seconds); returns the best pose (x m, y m, theta rad). The GIL is released.
+    /// (seconds); returns the best pose (x m, y m, theta rad). The GIL is released. `laser`
+    /// (the tuple of `new`) is this scan's geometry when it differs from the filter's; it
+    /// becomes the filter's for the steps after it, and a refused step keeps the old one.
+    #[pyo3(signature = (ranges, odom, stamp, laser=None))]
     fn step(
         &mut self,
         py: Python<'_>,
         ranges: PyReadonlyArray1<'_, f64>,
         odom: (f64, f64, f64),
         stamp: f64,
-    ) -> PyResult<(f64, f64, f64)> {
-        let ranges: Vec<f64> = ranges.as_array().iter().copied().collect();
-        let odom = odometry_pose(odom);
-        let inner = &mut self.inner;
-        py.detach(|| guarded(|| inner.step(&ranges, odom, stamp).map_err(to_py)))
-            .map(pose_tuple)
-    }
-
-    /// `step` for a scan taken with another laser geometry (the tuple of `new`), which
-    /// becomes the filter's for the steps after it; a refused step keeps the old one.
-    fn step_with_laser(
-        &mut self,
-        py: Python<'_>,
-        ranges: PyReadonlyArray1<'_, f64>,
-        odom: (f64, f64, f64),
-        stamp: f64,
-        laser: (f64, f64, usize, f64, f64, f64, f64, f64),
+        laser: Option<LaserTuple>,
     ) -> PyResult<(f64, f64, f64)> {
         let ranges: Vec<f64> = ranges.as_array().iter().copied().collect();
         let odom = odometry_pose(odom);
         let inner = &mut self.inner;
         py.detach(|| {
-            guarded(|| {
-                let geometry = laser_geometry(laser).map_err(to_py)?;
-                inner
-                    .step_with_laser(&geometry, &ranges, odom, stamp)
-                    .map_err(to_py)
+            guarded(|| match laser {
+                None => inner.step(&ranges, odom, stamp).map_err(to_py),
+                Some(laser) => {
+                    let geometry = laser_geometry(laser).map_err(to_py)?;
+                    inner
+                        .step_with_laser(&geometry, &ranges, odom, stamp)
+                        .map_err(to_py)
+                }
             })
         })
         .map(pose_tuple)
