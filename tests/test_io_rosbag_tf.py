@@ -13,7 +13,7 @@ import pytest
 
 pytest.importorskip("rosbags", reason="rosbags not installed: pip install fusion-slam[bags]")
 
-from _bag_writer import TF1, BagSpec, Mount, odom_pose, pitch, roll, write, yaw  # noqa: E402
+from _bag_writer import TF1, BagSpec, Mount, Quaternion, odom_pose, pitch, roll, write, yaw  # noqa: E402
 from fusion_slam.io._tf_tree import Rigid3, mount_in_base  # noqa: E402
 from fusion_slam.io.rosbag import read_bag  # noqa: E402
 
@@ -30,32 +30,33 @@ def beam_directions_in_base(path: Path, **kwargs: Any) -> np.ndarray:
     )
 
 
+def write_laser_on_base_link(path: Path, xyz: tuple[float, float, float], q: Quaternion) -> None:
+    """A bag with the laser mounted on base_link at ``xyz`` turned by ``q``, odometry on /tf."""
+    write(
+        path, BagSpec(mounts=[Mount("base_link", "laser", xyz, q)], odom_tf=("odom", "base_link"))
+    )
+
+
+def assert_same_directions(got: np.ndarray, expected: np.ndarray) -> None:
+    """Beam directions (radians) equal up to whole turns, to the float32 angles' precision."""
+    np.testing.assert_allclose(np.cos(got), np.cos(expected), atol=1e-6)
+    np.testing.assert_allclose(np.sin(got), np.sin(expected), atol=1e-6)
+
+
 # The scans sweep -90°, -45°, 0°, 45°, 90° in the laser's frame.
 SWEEP = np.radians([-90.0, -45.0, 0.0, 45.0, 90.0])
 
 
 def test_upright_laser_keeps_its_sweep(tmp_path: Path) -> None:
     path = tmp_path / "up"
-    write(
-        path,
-        BagSpec(
-            mounts=[Mount("base_link", "laser", (0.2, 0.0, 0.3), yaw(0.0))],
-            odom_tf=("odom", "base_link"),
-        ),
-    )
+    write_laser_on_base_link(path, (0.2, 0.0, 0.3), yaw(0.0))
     np.testing.assert_allclose(beam_directions_in_base(path), SWEEP, atol=1e-6)  # float32 angles
 
 
 def test_laser_rolled_by_pi_sweeps_the_other_way(tmp_path: Path) -> None:
     # Rolled about x: the laser's +y (its left) is the robot's -y, so a beam at φ points at -φ.
     path = tmp_path / "roll"
-    write(
-        path,
-        BagSpec(
-            mounts=[Mount("base_link", "laser", (0.2, 0.05, 0.3), roll(math.pi))],
-            odom_tf=("odom", "base_link"),
-        ),
-    )
+    write_laser_on_base_link(path, (0.2, 0.05, 0.3), roll(math.pi))
     log = read_bag(path)
     assert log.laser_offset_source == "tf base_link -> laser (upside down)"
     assert log.scans[0].laser.offset[:2] == pytest.approx((0.2, 0.05), abs=1e-12)
@@ -65,17 +66,10 @@ def test_laser_rolled_by_pi_sweeps_the_other_way(tmp_path: Path) -> None:
 def test_laser_pitched_by_pi_faces_backwards_and_sweeps_the_other_way(tmp_path: Path) -> None:
     # Pitched about y: the laser's +x is the robot's -x and its +y stays +y, so φ -> π - φ.
     path = tmp_path / "pitch"
-    write(
-        path,
-        BagSpec(
-            mounts=[Mount("base_link", "laser", (0.0, 0.0, 0.3), pitch(math.pi))],
-            odom_tf=("odom", "base_link"),
-        ),
-    )
+    write_laser_on_base_link(path, (0.0, 0.0, 0.3), pitch(math.pi))
     expected = np.array([math.remainder(math.pi - a, 2 * math.pi) for a in SWEEP])
     got = beam_directions_in_base(path)
-    np.testing.assert_allclose(np.cos(got), np.cos(expected), atol=1e-6)  # float32 angles
-    np.testing.assert_allclose(np.sin(got), np.sin(expected), atol=1e-6)  # float32 angles
+    assert_same_directions(got, expected)
 
 
 def test_upside_down_through_a_chain_of_mounts(tmp_path: Path) -> None:
@@ -91,32 +85,19 @@ def test_upside_down_through_a_chain_of_mounts(tmp_path: Path) -> None:
     assert laser.offset[:2] == pytest.approx((0.1, 0.2), abs=1e-12)
     expected = math.pi / 2 - SWEEP
     got = beam_directions_in_base(path)
-    np.testing.assert_allclose(np.cos(got), np.cos(expected), atol=1e-6)  # float32 angles
-    np.testing.assert_allclose(np.sin(got), np.sin(expected), atol=1e-6)  # float32 angles
+    assert_same_directions(got, expected)
 
 
 def test_a_tilted_laser_is_refused_and_an_explicit_offset_overrides(tmp_path: Path) -> None:
     path = tmp_path / "tilt"
-    write(
-        path,
-        BagSpec(
-            mounts=[Mount("base_link", "laser", (0.0, 0.0, 0.3), pitch(math.radians(20)))],
-            odom_tf=("odom", "base_link"),
-        ),
-    )
+    write_laser_on_base_link(path, (0.0, 0.0, 0.3), pitch(math.radians(20)))
     with pytest.raises(ValueError, match=r"tilted 20\.0°"):
         read_bag(path)
     log = read_bag(path, laser_offset=(0.1, 0.0, 0.0))
     assert log.scans[0].laser.offset == (0.1, 0.0, 0.0)
     # A few degrees is a level laser.
     path = tmp_path / "slight"
-    write(
-        path,
-        BagSpec(
-            mounts=[Mount("base_link", "laser", (0.0, 0.0, 0.3), pitch(math.radians(3)))],
-            odom_tf=("odom", "base_link"),
-        ),
-    )
+    write_laser_on_base_link(path, (0.0, 0.0, 0.3), pitch(math.radians(3)))
     np.testing.assert_allclose(beam_directions_in_base(path), SWEEP, atol=1e-6)  # float32 angles
 
 
@@ -280,8 +261,7 @@ def test_rigid_transforms_compose_and_invert() -> None:
 
 def test_an_explicit_offset_keeps_tfs_upside_down_unless_told(tmp_path: Path) -> None:
     path = tmp_path / "roll"
-    mounts = [Mount("base_link", "laser", (0.2, 0.05, 0.3), roll(math.pi))]
-    write(path, BagSpec(mounts=mounts, odom_tf=("odom", "base_link")))
+    write_laser_on_base_link(path, (0.2, 0.05, 0.3), roll(math.pi))
     log = read_bag(path, laser_offset=(0.1, 0.0, 0.0))
     assert log.laser_offset_source == "argument (upside down)"
     assert log.scans[0].laser.offset == (0.1, 0.0, 0.0)
@@ -337,8 +317,7 @@ def test_a_non_finite_odometry_transform_on_tf_is_skipped_too(tmp_path: Path) ->
 
 def test_a_mount_with_a_non_finite_translation_is_refused(tmp_path: Path) -> None:
     path = tmp_path / "nan_mount"
-    mounts = [Mount("base_link", "laser", (math.nan, 0.0, 0.0), yaw(0.0))]
-    write(path, BagSpec(mounts=mounts, odom_tf=("odom", "base_link")))
+    write_laser_on_base_link(path, (math.nan, 0.0, 0.0), yaw(0.0))
     with pytest.raises(
         ValueError, match=r"tf base_link -> laser: a transform's translation .* not finite"
     ):
