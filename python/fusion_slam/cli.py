@@ -484,17 +484,12 @@ def _progress_wanted(args: argparse.Namespace) -> bool:
     return sys.stdout.isatty() and sys.stderr.isatty()
 
 
-def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+def _input_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    """How to read the input (a bag's topics, frames and mount, a CARMEN log's odometry and bad
+    lines, the simulator's run): the options ``open_source`` and ``run_pipeline`` share."""
     return {
-        "particles": args.particles,
-        "config_file": getattr(args, "config", None),
-        "seed": args.seed,
-        "threads": args.threads,
-        "overrides": dict(args.set) or None,
-        "align": getattr(args, "align", False),
         "duration": args.duration,
         "route": args.route,
-        "sim_seed": args.sim_seed,
         "scan_topic": getattr(args, "scan_topic", None),
         "odom_topic": getattr(args, "odom_topic", None),
         "base_frame": getattr(args, "base_frame", None),
@@ -504,8 +499,21 @@ def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "laser_upside_down": _yes_no(getattr(args, "laser_upside_down", None)),
         "carmen_odometry": getattr(args, "carmen_odometry", "auto"),
         "carmen_on_error": _carmen_on_error(args),
+    }
+
+
+def _pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
+    return {
+        "particles": args.particles,
+        "config_file": getattr(args, "config", None),
+        "seed": args.seed,
+        "threads": args.threads,
+        "overrides": dict(args.set) or None,
+        "align": getattr(args, "align", False),
+        "sim_seed": args.sim_seed,
         "scan_latency": getattr(args, "scan_latency", "auto"),
         "progress": _progress_wanted(args),
+        **_input_kwargs(args),
     }
 
 
@@ -518,21 +526,7 @@ def _print_run(result: PipelineResult) -> None:
 
 def _open_input(spec: str, args: argparse.Namespace) -> Source:
     sim_seed = (args.seed or 0) if args.sim_seed is None else args.sim_seed
-    return open_source(
-        spec,
-        sim_seed=sim_seed,
-        duration=args.duration,
-        route=args.route,
-        scan_topic=getattr(args, "scan_topic", None),
-        odom_topic=getattr(args, "odom_topic", None),
-        base_frame=getattr(args, "base_frame", None),
-        odom_frame=getattr(args, "odom_frame", None),
-        tf_topic=getattr(args, "tf_topic", None),
-        laser_offset=getattr(args, "laser_offset", None),
-        laser_upside_down=_yes_no(getattr(args, "laser_upside_down", None)),
-        carmen_odometry=getattr(args, "carmen_odometry", "auto"),
-        carmen_on_error=_carmen_on_error(args),
-    )
+    return open_source(spec, sim_seed=sim_seed, **_input_kwargs(args))
 
 
 def _carmen_on_error(args: argparse.Namespace) -> str:
