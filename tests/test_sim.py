@@ -239,8 +239,23 @@ def test_write_carmen_reads_back(tmp_path):
     path = sim.write_carmen(tmp_path / "flaser.clf", frames, laser_message="flaser")
     lines = [ln.split() for ln in path.read_text().splitlines() if ln.startswith("FLASER")]
     assert len(lines) == 21 and all(len(t) == 2 + 360 + 6 + 3 for t in lines)
-    assert "50.0000" in lines[0] or all(np.isfinite(frames[0].ranges))
-    assert len(read_carmen(path).scans) == 21
+    no_returns = 0
+    for tokens, frame in zip(lines, frames, strict=True):
+        written = tokens[2 : 2 + 360]
+        returns = np.isfinite(frame.ranges)
+        no_returns += int(np.count_nonzero(~returns))
+        # Every no-return beam, and only those, is written as exactly 50 m.
+        assert [r for r, ok in zip(written, returns, strict=True) if not ok] == [
+            "50.0000"
+        ] * int(np.count_nonzero(~returns))
+        values = np.array(written, dtype=float)
+        assert np.allclose(values[returns], frame.ranges[returns], atol=1e-4)
+        assert np.all(values[returns] < 50.0)
+    assert no_returns > 0, "the run should have beams with no return to encode"
+    flaser = read_carmen(path)
+    assert len(flaser.scans) == 21
+    for scan, frame in zip(flaser.scans, frames, strict=True):
+        assert np.array_equal(scan.valid_mask(), np.isfinite(frame.ranges))
 
 
 def test_world_from_a_json_file(tmp_path):
