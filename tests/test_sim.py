@@ -245,10 +245,8 @@ def test_write_carmen_reads_back(tmp_path):
         returns = np.isfinite(frame.ranges)
         no_returns += int(np.count_nonzero(~returns))
         # Every no-return beam, and only those, is written as exactly 50 m.
-        assert [r for r, ok in zip(written, returns, strict=True) if not ok] == [
-            "50.0000"
-        ] * int(np.count_nonzero(~returns))
         values = np.array(written, dtype=float)
+        assert all(written[k] == "50.0000" for k in np.flatnonzero(~returns))
         assert np.allclose(values[returns], frame.ranges[returns], atol=1e-4)
         assert np.all(values[returns] < 50.0)
     assert no_returns > 0, "the run should have beams with no return to encode"
