@@ -246,9 +246,12 @@ def test_quiet_hides_notes_but_not_warnings(capsys, tmp_path):
     argv += ["--scan-topic", "/scan", "--out", str(tmp_path / "out"), "--quiet"]
     code, stdout, err = _run(capsys, *argv)
     assert code == 0, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("fusion-slam: warning: "), err
-    assert "--scan-topic" in lines[0] or "scan_topic" in lines[0], err
+    # One line, the warning and nothing else: it names the option by its field, scan_topic.
+    expected = (
+        "fusion-slam: warning: scan_topic only applies to bag inputs; "
+        "ignored for sim:turtlebot3_world"
+    )
+    assert err.splitlines() == [expected], err
     assert "ATE RMSE" in stdout
 
 
