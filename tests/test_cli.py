@@ -255,7 +255,7 @@ def test_quiet_hides_notes_but_not_warnings(capsys, tmp_path):
 def test_results_are_printed_when_the_outputs_cannot_be_written(capsys, tmp_path, monkeypatch):
     import errno
 
-    import fusion_slam.io.outputs as outputs
+    import fusion_slam.pipeline.outputs as outputs
 
     def disk_full(*_args, **_kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from fusion_slam.eval._geometry import (
+from fusion_slam.geometry import (
     compose,
     interpolate_poses,
     inverse,

@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 
 from _shared_data import radish_file
-from fusion_slam.eval._geometry import compose, relative
 from fusion_slam.eval.relations import (
     LOCAL_GAP_S,
     REVISIT_GAP_S,
@@ -20,6 +19,7 @@ from fusion_slam.eval.relations import (
     evaluate_relations,
     read_relations,
 )
+from fusion_slam.geometry import compose, relative
 from fusion_slam.io.carmen import CarmenLog, read_carmen, write_carmen_corrected
 
 

@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pytest
 
-from fusion_slam.eval._geometry import compose, wrap_angle
 from fusion_slam.eval.trajectory import (
     absolute_trajectory_error,
     align_se2,
     associate,
     relative_pose_error,
 )
+from fusion_slam.geometry import compose, wrap_angle
 
 
 def square_path(n: int = 40) -> np.ndarray:

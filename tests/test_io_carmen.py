@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from _shared_data import radish_file
-from fusion_slam.eval._geometry import wrap_angle
+from fusion_slam.geometry import wrap_angle
 from fusion_slam.io.carmen import (
     FLASER_RANGE_MAX,
     flaser_laser_spec,

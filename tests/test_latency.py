@@ -10,7 +10,7 @@ import pytest
 
 from _room import LASER, drive, room_segments, scan
 from fusion_slam import FusionSlam, SlamConfig
-from fusion_slam.eval._geometry import interpolate_poses, relative
+from fusion_slam.geometry import interpolate_poses, relative
 from fusion_slam.latency import estimate_scan_latency
 from fusion_slam.pipeline.sources import open_source
 

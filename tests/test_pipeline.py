@@ -15,7 +15,6 @@ from _shared_data import RADISH, require_data
 from fusion_slam import SlamConfig
 from fusion_slam.eval import evaluate_relations, read_relations
 from fusion_slam.io import read_carmen, read_tum
-from fusion_slam.io.outputs import write_outputs
 from fusion_slam.pipeline import (
     InputError,
     build_config,
@@ -24,6 +23,7 @@ from fusion_slam.pipeline import (
     run_pipeline,
 )
 from fusion_slam.pipeline.metrics import relations_within
+from fusion_slam.pipeline.outputs import write_outputs
 from fusion_slam.pipeline.report import mean_std, run_rows
 
 DATA = RADISH

@@ -46,7 +46,7 @@ PROG = "fusion-slam"
 DEMO_WORLD = "turtlebot3_house"
 """The simulator world ``fusion-slam demo`` maps."""
 DEMO_FILES = ("trajectory", "truth", "map", "map_yaml", "figure", "summary")
-"""Output roles ``fusion-slam demo`` writes (see :mod:`fusion_slam.io.outputs`)."""
+"""Output roles ``fusion-slam demo`` writes (see :mod:`fusion_slam.pipeline.outputs`)."""
 
 
 class _UsageError(Exception):
@@ -553,7 +553,7 @@ def _check_out_dir(out: Path) -> None:
 def _write(
     result: PipelineResult, out: Path, *, figure: bool, files: Sequence[str] | None = None
 ) -> dict[str, Path]:
-    from fusion_slam.io.outputs import write_outputs
+    from fusion_slam.pipeline.outputs import write_outputs
 
     _check_out_dir(out)
     try:

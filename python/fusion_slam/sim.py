@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fusion_slam import _core
-from fusion_slam.eval._geometry import wrap_angle
+from fusion_slam.geometry import wrap_angle
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
 

@@ -27,9 +27,9 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fusion_slam.eval._geometry import compose, interpolate_poses, relative, wrap_angle
+from fusion_slam._text import numeric_rows
 from fusion_slam.eval.statistics import ErrorStats
-from fusion_slam.io._text import numeric_rows
+from fusion_slam.geometry import compose, interpolate_poses, relative, wrap_angle
 
 __all__ = [
     "LOCAL_GAP_S",

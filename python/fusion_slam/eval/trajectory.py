@@ -22,8 +22,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fusion_slam.eval._geometry import compose, relative, wrap_angle
 from fusion_slam.eval.statistics import ErrorStats
+from fusion_slam.geometry import compose, relative, wrap_angle
 
 __all__ = [
     "TrajectoryError",

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from fusion_slam.eval._geometry import wrap_angle
+from fusion_slam.geometry import wrap_angle
 
 __all__ = ["MAX_TILT_DEG", "PlanarMount", "Rigid3", "mount_in_base"]
 

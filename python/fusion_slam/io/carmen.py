@@ -83,8 +83,8 @@ from typing import Literal, get_args
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fusion_slam.eval._geometry import interpolate_poses, relative, wrap_angle
-from fusion_slam.io._compressed import DamagedFileError, numbered_lines, open_text
+from fusion_slam._compressed import DamagedFileError, numbered_lines, open_text
+from fusion_slam.geometry import interpolate_poses, relative, wrap_angle
 from fusion_slam.io.records import LaserScanRecord
 from fusion_slam.laser import LaserSpec
 

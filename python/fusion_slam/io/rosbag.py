@@ -42,7 +42,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from fusion_slam.eval._geometry import interpolate_poses, yaw_from_quaternion
+from fusion_slam.geometry import interpolate_poses, yaw_from_quaternion
 from fusion_slam.io._tf_tree import PlanarMount, Rigid3, mount_in_base
 from fusion_slam.io.records import LaserScanRecord
 from fusion_slam.laser import LaserSpec

@@ -13,8 +13,8 @@ import os
 import numpy as np
 from numpy.typing import ArrayLike
 
-from fusion_slam.eval._geometry import wrap_angle, yaw_from_quaternion
-from fusion_slam.io._text import numeric_rows
+from fusion_slam._text import numeric_rows
+from fusion_slam.geometry import wrap_angle, yaw_from_quaternion
 
 __all__ = ["write_tum", "read_tum"]
 

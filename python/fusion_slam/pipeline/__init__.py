@@ -6,9 +6,10 @@
 - :mod:`~fusion_slam.pipeline.config_file`: YAML configuration (SlamConfig or slam_gmapping
   names);
 - :mod:`~fusion_slam.pipeline.metrics`: relations, ATE/RPE, map accuracy;
-- :mod:`~fusion_slam.pipeline.report`: the metric tables the CLI prints.
-
-Outputs are written by :func:`fusion_slam.io.outputs.write_outputs`.
+- :mod:`~fusion_slam.pipeline.report`: the metric tables the CLI prints;
+- :mod:`~fusion_slam.pipeline.outputs`: the files a run leaves in its output directory
+  (:func:`~fusion_slam.pipeline.outputs.write_outputs`);
+- :mod:`~fusion_slam.pipeline.latency`: estimating a laser's scan latency from the log.
 """
 
 from fusion_slam.pipeline.config_file import METHODS, build_config, load_config_file

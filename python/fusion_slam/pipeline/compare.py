@@ -9,6 +9,7 @@ from pathlib import Path
 
 from fusion_slam.eval import MapAccuracy
 from fusion_slam.pipeline.metrics import RPE_DELTA_M, TrajectoryMetrics
+from fusion_slam.pipeline.outputs import summary_dict
 from fusion_slam.pipeline.report import format_table, jsonable, latency_line, mean_std, number
 from fusion_slam.pipeline.run import PipelineResult
 
@@ -111,8 +112,6 @@ def write_comparison(
     """Writes ``compare.md`` (markdown table), ``compare.json`` (every run's summary) and,
     with ``figure``, ``compare.png`` (the true map, when known, and each run's map side by
     side with the trajectories). Returns role → path."""
-    from fusion_slam.io.outputs import summary_dict
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     source = results[0].source

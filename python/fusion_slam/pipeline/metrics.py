@@ -28,7 +28,7 @@ from fusion_slam.eval import (
     map_accuracy,
     relative_pose_error,
 )
-from fusion_slam.eval._geometry import compose, relative
+from fusion_slam.geometry import compose, relative
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.pipeline.errors import InputError
 

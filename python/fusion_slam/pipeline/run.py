@@ -18,10 +18,10 @@ from fusion_slam.config import SlamConfig
 from fusion_slam.eval import MapAccuracy, Relations, read_relations
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.io.carmen import monotone_stamps
-from fusion_slam.latency import LatencyEstimate, estimate_scan_latency
 from fusion_slam.pipeline.config_file import build_config_with_file
 from fusion_slam.pipeline.diagnostics import DiagnosticsLog
 from fusion_slam.pipeline.errors import InputError
+from fusion_slam.pipeline.latency import LatencyEstimate, estimate_scan_latency
 from fusion_slam.pipeline.metrics import (
     TrajectoryMetrics,
     evaluate_map,
@@ -140,7 +140,7 @@ def resolve_scan_latency(
     A number is used as given. ``"auto"`` takes ``config.scan_latency`` when
     ``config_gives_it`` (the configuration set it explicitly, 0 included), else the latency
     the source knows (the simulator's is 0), else estimates it from the scans with
-    :func:`~fusion_slam.latency.estimate_scan_latency` (once per source and settings).
+    :func:`~fusion_slam.pipeline.latency.estimate_scan_latency` (once per source and settings).
     """
     if not isinstance(scan_latency, str):
         value = float(scan_latency)

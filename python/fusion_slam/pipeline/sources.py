@@ -26,8 +26,8 @@ import numpy as np
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.io.records import LaserScanRecord
 from fusion_slam.laser import LaserSpec
-from fusion_slam.latency import LatencyEstimate
 from fusion_slam.pipeline.errors import InputError
+from fusion_slam.pipeline.latency import LatencyEstimate
 
 __all__ = [
     "BagOptions",
@@ -168,7 +168,7 @@ def _truth_of(scans: list[LaserScanRecord]) -> np.ndarray | None:
 
 
 def _open_carmen(path: Path, name: str, odometry: str = "auto", on_error: str = "raise") -> Source:
-    from fusion_slam.io._compressed import compression_of
+    from fusion_slam._compressed import compression_of
     from fusion_slam.io.carmen import ODOMETRY_MODES, read_carmen
 
     if odometry not in ODOMETRY_MODES:

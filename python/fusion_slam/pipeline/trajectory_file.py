@@ -7,7 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fusion_slam.io._compressed import open_text
+from fusion_slam._compressed import open_text
 from fusion_slam.io.tum import read_tum
 from fusion_slam.pipeline.errors import InputError
 from fusion_slam.pipeline.sources import open_source

@@ -1,5 +1,6 @@
 """Whitespace-separated number tables with ``#`` comments (relations files, TUM trajectories),
-plain or gzip/bzip2-compressed."""
+plain or gzip/bzip2-compressed; read by both :mod:`fusion_slam.io` and :mod:`fusion_slam.eval`,
+so it lies below both."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ import math
 import os
 from collections.abc import Iterator
 
-from fusion_slam.io._compressed import numbered_lines, open_text
+from fusion_slam._compressed import numbered_lines, open_text
 
 __all__ = ["numeric_rows"]
 
@@ -20,7 +21,7 @@ def numeric_rows(
     Text after ``#`` is ignored; commas count as spaces. Every row must hold exactly ``width``
     finite numbers, else ``ValueError`` naming the file, the line and ``what`` (e.g.
     ``"a relation (t1 t2 x y z roll pitch yaw)"``). A compressed file is read through
-    (:func:`fusion_slam.io._compressed.open_text`); a damaged one is a ``ValueError`` too.
+    (:func:`fusion_slam._compressed.open_text`); a damaged one is a ``ValueError`` too.
     """
     with open_text(path) as stream:
         for lineno, line in numbered_lines(stream, path):

@@ -31,6 +31,7 @@ import numpy as np
 from fusion_slam.io.carmen import flaser_laser_spec, write_carmen_corrected
 from fusion_slam.io.tum import write_tum
 from fusion_slam.laser import LaserSpec
+from fusion_slam.pipeline.report import jsonable, map_accuracy_dict, metrics_dict
 
 if TYPE_CHECKING:
     from fusion_slam.pipeline.run import PipelineResult
@@ -75,8 +76,6 @@ def _not_flaser_reason(laser: LaserSpec) -> str:
 
 def summary_dict(result: PipelineResult) -> dict[str, Any]:
     """What ``summary.json`` holds, as plain JSON-ready data (NaN → ``None``)."""
-    from fusion_slam.pipeline.report import jsonable, map_accuracy_dict, metrics_dict
-
     summary: dict[str, Any] = {
         "input": result.source.name,
         "input_kind": result.source.kind,

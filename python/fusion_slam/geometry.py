@@ -1,4 +1,5 @@
-"""SE(2) pose helpers shared by the I/O and evaluation modules.
+"""SE(2) pose helpers shared by the I/O, evaluation, simulator and pipeline modules, below all
+of them (none of them owns it).
 
 Poses are ``(x, y, theta)``: metres, metres, radians. Every function accepts a single pose of
 shape ``(3,)`` or a stack of shape ``(n, 3)`` and broadcasts. This is the one place angles are
