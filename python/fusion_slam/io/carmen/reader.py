@@ -1,116 +1,32 @@
-"""CARMEN log files (``.clf``, plain, gzip or bzip2): read laser scans and odometry, write poses.
-
-The CARMEN robot toolkit's text log format is one message per line, the message name first and
-``ipc_timestamp ipc_hostname logger_timestamp`` last. The lines read here:
-
-- ``FLASER n r_1 … r_n x y θ odom_x odom_y odom_θ ipc_timestamp hostname logger_timestamp``:
-  the front laser. ``x y θ`` is the laser's pose, ``odom_*`` the robot's odometry pose; the
-  record's ``odom`` is the latter.
-- ``ROBOTLASER1 laser_type start_angle fov angular_resolution max_range accuracy
-  remission_mode n r_1 … r_n n_rem rem_1 … rem_m laser_x laser_y laser_θ robot_x robot_y
-  robot_θ tv rv forward_safety side_safety turn_axis ipc_timestamp hostname logger_timestamp``:
-  a laser with its own geometry; the mounting offset is ``robot⁻¹ ⊕ laser``.
-- ``ODOM x y θ tv rv accel ipc_timestamp …`` and ``TRUEPOS x y θ odom_x odom_y odom_θ
-  ipc_timestamp …``.
-- ``PARAM name value …``: all kept in :attr:`CarmenLog.params`; ``robot_frontlaser_offset``
-  (forward, m), ``robot_frontlaser_side_offset`` (left, m) and
-  ``robot_frontlaser_angular_offset`` (rad) set the FLASER mounting pose of the scans after it.
-
-Every other message type (``RLASER``, ``RAWLASER*``, ``SYNC``, ``NMEA-*``, …) and ``#`` comments
-are skipped; :attr:`CarmenLog.skipped` counts them by name.
-
-Choices this reader makes (the format itself leaves them open):
-
-**FLASER beam geometry.** FLASER carries no angles. ``n`` beams cover 180° starting at −90°:
-an odd ``n`` (181, 361) includes both ends (increment ``π/(n−1)``, last beam at +90°); an even
-``n`` (180, 360) is half-open (increment ``π/n``: 180 beams are −90°…+89° at 1°).
-
-**No return.** FLASER carries no maximum range either. Its no-return codes are 81.83 and 81.91 m
-(SICK error values) and, in the ACES log, exactly 50.0 m. The reader gives FLASER scans
-``range_max = 50.0`` m (:data:`FLASER_RANGE_MAX`, overridable): since a return is a range
-strictly below ``range_max``, all three codes become no-return while every genuine reading of
-an indoor SICK LMS (below 50 m) stays a return. ``range_min`` is 0, so a zero reading is no
-return too. ROBOTLASER1 uses its own ``max_range`` field as ``range_max``.
-
-**Out-of-order timestamps.** In ``intel.clf`` 631 FLASER lines carry an ipc timestamp earlier
-than the line before (by up to 0.9 s; the logger timestamps are the same jitter shifted by a
-constant). The poses are smooth in *file* order (509 m of odometry) and zig-zag in timestamp
-order (661 m): the lines are in the order they were measured and only the stamps are
-jittered. So the reader keeps file order and keeps every stamp exactly as written (the
-relations files refer to scans by these stamps, and corrected logs must echo them).
-:attr:`CarmenLog.out_of_order_scans` counts them, and :func:`monotone_stamps` gives a
-non-decreasing copy (running maximum) for consumers that need time to move forward.
-
-**Odometry at the scan's time.** A FLASER line's ``odom_*`` triple is the last ODOM reading
-the laser process had received, not the odometry at the scan's own stamp: in ``aces.clf`` it
-is 0.05–0.18 s old (10th–90th percentile) with ODOM at ~5.5 Hz, several centimetres of travel.
-With ``odometry="interpolate"`` the reader gives a scan the odometry interpolated at its stamp
-between that ODOM reading and the next one in the file (x, y linearly, θ wrapped), when the
-logged triple is that ODOM reading (within 1e-5) and the scan's stamp lies between the two
-readings' stamps; otherwise (no ODOM lines, a robot pose the logger had already corrected) the
-logged triple is kept. Interpolating by stamp needs clocks that can be trusted: in
-``intel.clf``, whose scan and ODOM stamps both jump backwards, it makes the odometry worse
-(the mean error of the raw odometry on the relations under 5 s grows from 0.0220 to 0.0238 m,
-while on ``aces.clf`` it falls from 0.0373 to 0.0341 m and the median from 0.050 to 0.027 m).
-So the default, ``odometry="auto"``, interpolates only a log whose scan and ODOM stamps never
-decrease (:func:`iter_carmen_scans`, which cannot look ahead, stops interpolating at the first
-decrease). :attr:`CarmenLog.interpolated_odometry` counts the scans changed;
-``odometry="as_logged"`` keeps every triple as written.
-
-**Malformed lines** (too few numbers, non-numbers, a non-finite pose or stamp) raise
-:class:`ValueError` naming the file and line. With ``on_error="skip"`` they are skipped instead,
-counted in ``skipped["malformed"]`` and reported with one :class:`UserWarning`. A malformed
-*last* line with no newline after it is a log cut short mid-write (a logger killed): whatever
-``on_error`` says, it is skipped with a :class:`UserWarning` and counted in
-``skipped["truncated"]``, and the lines before it are kept, as for a cut-short compressed
-stream.
-
-The Intel Research Lab and ACES logs this was checked on come from the Freiburg SLAM evaluation
-pages (originally the Radish repository), CC-BY 3.0.
-"""
+"""Reading CARMEN logs: the line parser, the scans with their odometry and ground truth
+(the format and the reader's choices: :mod:`fusion_slam.io.carmen`)."""
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import os
 import warnings
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Literal, get_args
+from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from fusion_slam._compressed import DamagedFileError, numbered_lines, open_text
 from fusion_slam.geometry import interpolate_poses, relative, wrap_angle
+from fusion_slam.io.carmen.flaser import FLASER_RANGE_MAX, flaser_laser_spec
+from fusion_slam.io.carmen.odometry import OdometryMode, OdometrySync, stamps_never_decrease
 from fusion_slam.io.records import LaserScanRecord
 from fusion_slam.laser import LaserSpec
 
-__all__ = [
-    "FLASER_RANGE_MAX",
-    "TRUEPOS_EXTRAPOLATION_S",
-    "ODOMETRY_MODES",
-    "CarmenLog",
-    "read_carmen",
-    "iter_carmen_scans",
-    "flaser_laser_spec",
-    "monotone_stamps",
-    "write_carmen_corrected",
-]
-
-FLASER_RANGE_MAX = 50.0
-"""Default ``range_max`` (metres) of FLASER scans: readings at or above it are no-return."""
+__all__ = ["TRUEPOS_EXTRAPOLATION_S", "CarmenLog", "iter_carmen_scans", "read_carmen"]
 
 TRUEPOS_EXTRAPOLATION_S = 0.1
 """Seconds a scan may lie before the first or after the last ``TRUEPOS`` line and still get a
 true pose, extrapolated along the first or last TRUEPOS segment (see :func:`read_carmen`)."""
 
 OnError = Literal["raise", "skip"]
-OdometryMode = Literal["auto", "interpolate", "as_logged"]
-ODOMETRY_MODES: tuple[str, ...] = get_args(OdometryMode)
-"""The values of ``odometry=`` in :func:`read_carmen` and :func:`iter_carmen_scans`."""
 
 
 @dataclass
@@ -151,45 +67,6 @@ class CarmenLog:
         """How many scans have a stamp earlier than the scan before them in the file."""
         stamps = self.scan_stamps()
         return int(np.count_nonzero(np.diff(stamps) < 0))
-
-
-def flaser_laser_spec(
-    count: int,
-    *,
-    range_max: float = FLASER_RANGE_MAX,
-    offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
-) -> LaserSpec:
-    """The beam geometry of a FLASER scan with ``count`` beams over 180° (see module docs).
-
-    Odd ``count``: −90°…+90° inclusive; even ``count``: −90° up to one increment short of +90°.
-    """
-    if count < 1:
-        raise ValueError(f"FLASER scan needs at least one beam, got {count}")
-    if count == 1:
-        increment = math.pi
-    elif count % 2 == 1:
-        increment = math.pi / (count - 1)
-    else:
-        increment = math.pi / count
-    return LaserSpec(
-        angle_min=-math.pi / 2.0,
-        angle_increment=increment,
-        count=count,
-        range_min=0.0,
-        range_max=range_max,
-        offset=offset,
-    )
-
-
-def monotone_stamps(stamps: ArrayLike) -> np.ndarray:
-    """A non-decreasing copy of ``stamps`` (seconds): each one raised to the running maximum.
-
-    Causal (it can be applied while streaming) and the identity on an ordered log.
-    """
-    arr = np.asarray(stamps, dtype=np.float64)
-    if arr.ndim != 1:
-        raise ValueError(f"stamps must be one-dimensional, got shape {arr.shape}")
-    return np.maximum.accumulate(arr) if arr.size else arr.copy()
 
 
 class _MalformedLine(ValueError):
@@ -463,7 +340,7 @@ def iter_carmen_scans(
     needs the lines after a scan too). A scan is yielded once the ODOM line after it is read.
     """
     parser = _Parser(Path(path), flaser_range_max, on_error)
-    sync = _OdometrySync(odometry)
+    sync = OdometrySync(odometry)
     for kind, value in sync.messages(parser.messages()):
         if kind == "scan":
             assert isinstance(value, LaserScanRecord)
@@ -506,11 +383,11 @@ def read_carmen(
         how many disagreed with it); :attr:`CarmenLog.truepos` keeps every line.
     """
     parser = _Parser(Path(path), flaser_range_max, on_error)
-    sync = _OdometrySync(odometry)
+    sync = OdometrySync(odometry)
     messages: Iterator[tuple[str, object]] = parser.messages()
     if odometry == "auto":
         everything = list(messages)
-        sync.mode = "interpolate" if _stamps_never_decrease(everything) else "as_logged"
+        sync.mode = "interpolate" if stamps_never_decrease(everything) else "as_logged"
         messages = iter(everything)
     scans: list[LaserScanRecord] = []
     odom_rows: list[tuple[float, float, float, float]] = []
@@ -535,95 +412,6 @@ def read_carmen(
         skipped=parser.skipped,
         interpolated_odometry=sync.interpolated,
     )
-
-
-class _OdometrySync:
-    """Gives scans the odometry at their own stamp (module docs, "Odometry at the scan's time").
-
-    Scans wait until the next ODOM line; a scan whose logged odometry is the last ODOM reading
-    and whose stamp lies between it and the next one gets the interpolated pose.
-    """
-
-    def __init__(self, mode: OdometryMode) -> None:
-        if mode not in ODOMETRY_MODES:
-            raise ValueError(f"odometry must be one of {', '.join(ODOMETRY_MODES)}, got {mode!r}")
-        self.mode = mode
-        self.interpolated = 0
-
-    def messages(self, messages: Iterator[tuple[str, object]]) -> Iterator[tuple[str, object]]:
-        """The messages with scans' odometry resynchronised; "auto" here (streaming) stops
-        interpolating at the first stamp that decreases."""
-        if self.mode == "as_logged":
-            yield from messages
-            return
-        last: tuple[float, float, float, float] | None = None
-        waiting: list[LaserScanRecord] = []
-        clocks = _MonotoneClocks()
-        for kind, value in messages:
-            if self.mode == "auto" and not clocks.still_monotone(kind, value):
-                self.mode = "as_logged"
-            if kind == "odom":
-                row: tuple[float, float, float, float] = value  # type: ignore[assignment]
-                for scan in waiting:
-                    yield ("scan", self._at_stamp(scan, last, row))
-                waiting.clear()
-                last = row
-                yield (kind, value)
-            elif kind == "scan" and last is not None and self.mode != "as_logged":
-                waiting.append(value)  # type: ignore[arg-type]
-            else:
-                yield (kind, value)
-        for scan in waiting:
-            yield ("scan", scan)
-
-    def _at_stamp(
-        self,
-        scan: LaserScanRecord,
-        before: tuple[float, float, float, float] | None,
-        after: tuple[float, float, float, float],
-    ) -> LaserScanRecord:
-        if before is None or self.mode == "as_logged":
-            return scan
-        t0, t1, t = before[0], after[0], scan.stamp
-        logged_is_before = all(
-            abs(a - b) <= 1e-5 for a, b in zip(scan.odom, before[1:], strict=True)
-        )
-        if not (logged_is_before and t1 > t0 and t0 <= t <= t1):
-            return scan
-        f = (t - t0) / (t1 - t0)
-        theta = wrap_angle(before[3] + f * wrap_angle(after[3] - before[3]))
-        pose = (
-            before[1] + f * (after[1] - before[1]),
-            before[2] + f * (after[2] - before[2]),
-            float(theta),
-        )
-        self.interpolated += 1
-        return dataclasses.replace(scan, odom=pose)
-
-
-class _MonotoneClocks:
-    """Tracks whether the scan stamps and the ODOM stamps have each never decreased."""
-
-    def __init__(self) -> None:
-        self.last_scan = -math.inf
-        self.last_odom = -math.inf
-        self.monotone = True
-
-    def still_monotone(self, kind: str, value: object) -> bool:
-        if kind == "scan":
-            stamp = value.stamp  # type: ignore[attr-defined]
-            self.monotone &= stamp >= self.last_scan
-            self.last_scan = stamp
-        elif kind == "odom":
-            stamp = value[0]  # type: ignore[index]
-            self.monotone &= stamp >= self.last_odom
-            self.last_odom = stamp
-        return self.monotone
-
-
-def _stamps_never_decrease(messages: list[tuple[str, object]]) -> bool:
-    clocks = _MonotoneClocks()
-    return all(clocks.still_monotone(kind, value) for kind, value in messages)
 
 
 def _attach_truth(scans: list[LaserScanRecord], truepos: np.ndarray) -> list[LaserScanRecord]:
@@ -686,83 +474,3 @@ def _truth_by_stamp(truepos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
             stacklevel=4,
         )
     return kept[:, 0], kept[:, 1:4]
-
-
-def write_carmen_corrected(
-    path: str | os.PathLike[str],
-    stamps: ArrayLike,
-    poses: ArrayLike,
-    scans: Sequence[LaserScanRecord] | Sequence[np.ndarray],
-    *,
-    hostname: str = "fusion_slam",
-    laser_offset: tuple[float, float, float] = (0.0, 0.0, 0.0),
-) -> None:
-    """Write a CARMEN log of corrected poses: one FLASER line per scan.
-
-    Each line carries the scan's ranges, the estimated robot pose in *both* pose triples and
-    the original ipc timestamp — what the Freiburg SLAM evaluation tools read. Non-finite
-    ranges are written as 0.0 (a no-return for any CARMEN reader). A non-zero
-    ``laser_offset`` (the laser's pose on the robot: forward m, left m, yaw rad) is written
-    as the three ``PARAM robot_frontlaser_*`` lines first, so that reading the file back
-    gives the scans their mounting again.
-
-    Args:
-        path: output file (plain text).
-        stamps: ipc timestamps, seconds, shape (n,); written with microsecond precision.
-        poses: estimated robot poses, shape (n, 3): x m, y m, theta rad (wrapped on output).
-        scans: n scan records (their ``ranges`` are written) or n range arrays, metres.
-        hostname: the hostname field.
-        laser_offset: the laser's mounting pose on the robot.
-    """
-    stamps_arr = np.asarray(stamps, dtype=np.float64)
-    poses_arr = np.asarray(poses, dtype=np.float64)
-    if stamps_arr.ndim != 1:
-        raise ValueError(f"stamps must have shape (n,), got {stamps_arr.shape}")
-    n = stamps_arr.size
-    if poses_arr.shape != (n, 3):
-        raise ValueError(
-            f"poses must have shape ({n}, 3) to match the stamps, got {poses_arr.shape}"
-        )
-    if len(scans) != n:
-        raise ValueError(f"need one scan per stamp: {n} stamps, {len(scans)} scans")
-    if not np.all(np.isfinite(poses_arr)) or not np.all(np.isfinite(stamps_arr)):
-        raise ValueError("poses and stamps must be finite")
-    if not hostname or any(c.isspace() for c in hostname):
-        raise ValueError(f"hostname must be one non-empty word, got {hostname!r}")
-    offset = tuple(float(v) for v in laser_offset)
-    if len(offset) != 3 or not all(math.isfinite(v) for v in offset):
-        raise ValueError(f"laser_offset must be 3 finite numbers, got {laser_offset!r}")
-    all_ranges = [
-        np.asarray(scan.ranges if isinstance(scan, LaserScanRecord) else scan, dtype=np.float64)
-        for scan in scans
-    ]
-    for i, ranges in enumerate(all_ranges):
-        if ranges.ndim != 1 or ranges.size == 0:
-            raise ValueError(f"scan {i}: ranges must be 1-D and non-empty, got {ranges.shape}")
-        if ranges.size != all_ranges[0].size:
-            raise ValueError(
-                f"scan {i} has {ranges.size} ranges and scan 0 {all_ranges[0].size}: one laser "
-                "gives one beam count"
-            )
-    start = stamps_arr[0] if n else 0.0
-    with open(path, "w", encoding="utf-8") as out:
-        out.write("# corrected poses written by fusion_slam\n")
-        out.write(
-            "# FLASER num_readings [range_readings] x y theta odom_x odom_y odom_theta "
-            "ipc_timestamp ipc_hostname logger_timestamp\n"
-        )
-        if any(offset):
-            names = ("offset", "side_offset", "angular_offset")
-            for name, value in zip(names, offset, strict=True):
-                out.write(f"PARAM robot_frontlaser_{name} {value!r} {hostname} 0.0\n")
-        for i in range(n):
-            ranges = all_ranges[i]
-            ranges = np.where(np.isfinite(ranges), ranges, 0.0)
-            x, y = poses_arr[i, 0], poses_arr[i, 1]
-            theta = float(wrap_angle(poses_arr[i, 2]))
-            pose = f"{x:.6f} {y:.6f} {theta:.6f}"
-            range_text = " ".join(f"{r:.3f}" for r in ranges.tolist())
-            out.write(
-                f"FLASER {ranges.size} {range_text} {pose} {pose} "
-                f"{stamps_arr[i]:.6f} {hostname} {stamps_arr[i] - start:.6f}\n"
-            )
