@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike
 from fusion_slam import _core
 from fusion_slam.geometry import wrap_angle
 from fusion_slam.grid import OccupancyGrid
+from fusion_slam.io.carmen.flaser import is_flaser_fan
 from fusion_slam.laser import LaserSpec
 
 __all__ = ["Frame", "Simulator", "WORLDS_DIR"]
@@ -387,11 +388,11 @@ class Simulator:
 
 def _is_flaser_geometry(laser: LaserSpec) -> bool:
     """Whether a FLASER reader's assumed beam angles (180° from −90°) are this laser's."""
-    n = laser.count
-    if n < 2 or abs(laser.angle_min + math.pi / 2) > 1e-9 or any(laser.offset):
-        return False
-    increment = math.pi / (n - 1) if n % 2 else math.pi / n
-    return abs(laser.angle_increment - increment) < 1e-12
+    return (
+        laser.count >= 2
+        and not any(laser.offset)
+        and is_flaser_fan(laser, start_tol=1e-9, increment_tol=1e-12)
+    )
 
 
 def _number(name: str, value: object) -> float:

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from fusion_slam.io.carmen import flaser_laser_spec, write_carmen_corrected
+from fusion_slam.io.carmen import flaser_laser_spec, is_flaser_fan, write_carmen_corrected
 from fusion_slam.io.tum import write_tum
 from fusion_slam.laser import LaserSpec
 from fusion_slam.pipeline.report import jsonable, map_accuracy_dict, metrics_dict
@@ -43,25 +43,6 @@ __all__ = [
     "write_outputs",
     "write_diagnostics_csv",
 ]
-
-
-CARMEN_PRINTED_ANGLE_TOL = 5e-7 + 1e-12
-"""Radians a ROBOTLASER1 start angle or angular resolution may differ from the FLASER fan's
-and still be that fan: CARMEN's logger writes them with ``%f``, six decimals, so a printed
-angle is within half the last place, 5e-7 rad, of the laser's (0.5° prints as 0.008727, 3.5e-7
-from pi/360); 1e-12 more for the parsing. Over 361 beams that is at most 1.8e-4 rad at the
-last beam, less than the printed log itself can tell apart."""
-
-
-def flaser_geometry(laser: LaserSpec) -> bool:
-    """Whether a reader of FLASER lines would give these scans their beam angles, to within
-    what a CARMEN log prints (:data:`CARMEN_PRINTED_ANGLE_TOL`; see
-    :func:`fusion_slam.io.carmen.flaser_laser_spec`)."""
-    assumed = flaser_laser_spec(laser.count)
-    tol = CARMEN_PRINTED_ANGLE_TOL
-    return math.isclose(laser.angle_min, assumed.angle_min, abs_tol=tol) and math.isclose(
-        laser.angle_increment, assumed.angle_increment, abs_tol=tol
-    )
 
 
 def _not_flaser_reason(laser: LaserSpec) -> str:
@@ -223,7 +204,7 @@ def write_outputs(
     if (
         "corrected" in wanted
         and not result.source.laser_changes
-        and flaser_geometry(result.source.laser)
+        and is_flaser_fan(result.source.laser)
     ):
         written["corrected"] = out / "corrected.clf"
         write_carmen_corrected(

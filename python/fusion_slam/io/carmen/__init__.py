@@ -69,7 +69,12 @@ The Intel Research Lab and ACES logs this was checked on come from the Freiburg 
 pages (originally the Radish repository), CC-BY 3.0.
 """
 
-from fusion_slam.io.carmen.flaser import FLASER_RANGE_MAX, flaser_laser_spec
+from fusion_slam.io.carmen.flaser import (
+    CARMEN_PRINTED_ANGLE_TOL,
+    FLASER_RANGE_MAX,
+    flaser_laser_spec,
+    is_flaser_fan,
+)
 from fusion_slam.io.carmen.odometry import ODOMETRY_MODES, monotone_stamps
 from fusion_slam.io.carmen.reader import (
     TRUEPOS_EXTRAPOLATION_S,
@@ -80,6 +85,7 @@ from fusion_slam.io.carmen.reader import (
 from fusion_slam.io.carmen.writer import write_carmen_corrected
 
 __all__ = [
+    "CARMEN_PRINTED_ANGLE_TOL",
     "FLASER_RANGE_MAX",
     "TRUEPOS_EXTRAPOLATION_S",
     "ODOMETRY_MODES",
@@ -87,6 +93,7 @@ __all__ = [
     "read_carmen",
     "iter_carmen_scans",
     "flaser_laser_spec",
+    "is_flaser_fan",
     "monotone_stamps",
     "write_carmen_corrected",
 ]
