@@ -688,7 +688,7 @@ def test_particle_count_error_names_the_bound(capsys, value):
 
 
 def test_set_reads_exponent_floats(capsys):
-    from fusion_slam.cli import _assignment
+    from fusion_slam.cli.options import _assignment
 
     assert _assignment("linear_update=1e-1") == ("linear_update", 0.1)
     assert _assignment("scan_latency=2E-3") == ("scan_latency", 0.002)
@@ -772,7 +772,8 @@ def test_console_script_subprocess(tmp_path):
 
 
 def test_a_negative_first_number_after_route_or_laser_offset(capsys, tmp_path):
-    from fusion_slam.cli import _attach_negative_values, build_parser
+    from fusion_slam.cli import build_parser
+    from fusion_slam.cli.options import attach_negative_values as _attach_negative_values
 
     argv = ["run", "sim:turtlebot3_world", "--route", "-2,-0.5;0,-1.5", "--seed", "-1"]
     assert _attach_negative_values(argv) == [

@@ -1,0 +1,61 @@
+"""``fusion-slam run``: one filter over a log, a bag or a simulated world."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from fusion_slam.cli.options import (
+    add_method_option,
+    add_run_options,
+    input_help,
+    pipeline_kwargs,
+    progress_wanted,
+)
+from fusion_slam.cli.output import Notes, check_out_dir, write_before_printing
+from fusion_slam.pipeline import PipelineResult, run_pipeline
+from fusion_slam.pipeline.report import format_table, result_table, run_rows
+
+
+def add_parser(commands: Any) -> None:
+    """Adds the command to the ``fusion-slam`` subcommands."""
+    run = commands.add_parser(
+        "run",
+        help="run SLAM over a log, a bag or a simulated world",
+        description="Runs one filter over INPUT and writes trajectory.tum, odometry.tum, "
+        "truth.tum (with ground truth), corrected.clf (for scans in a 180° fan from -90°, "
+        "the one FLASER lines carry), map.pgm + "
+        "map.yaml, map.png, "
+        "diagnostics.csv and summary.json into --out; prints timing, memory and the metrics "
+        "the ground truth allows (relations with --relations; ATE, RPE and map accuracy for "
+        "sim: inputs).",
+    )
+    run.add_argument("input", metavar="INPUT", help=input_help())
+    add_method_option(run)
+    add_run_options(run, particles_default=None, takes_input=True)
+    run.set_defaults(handler=command)
+
+
+def _print_run(result: PipelineResult) -> None:
+    print(format_table(("run", ""), run_rows(result)))
+    print()
+    print(result_table(result))
+    print()
+
+
+def command(args: argparse.Namespace) -> int:
+    """Runs ``fusion-slam run`` with the parsed ``args``; returns the exit code."""
+    check_out_dir(Path(args.out))
+    note = Notes(not progress_wanted(args))
+    note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
+    result = run_pipeline(
+        args.input, method=args.method, relations=args.relations, **pipeline_kwargs(args)
+    )
+    out = Path(args.out)
+    _, write_error = write_before_printing(result, out, figure=not args.no_figure)
+    _print_run(result)
+    if write_error is not None:
+        raise write_error
+    print(f"outputs in {out}")
+    return 0
