@@ -36,7 +36,7 @@ import math
 import os
 from collections.abc import Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -179,16 +179,7 @@ def read_bag(
             transform that cannot be joined to the robot's frame or is tilted.
     """
     any_reader, stores, get_typestore = _require_rosbags()
-    if odometry not in ("auto", "topic", "tf"):
-        raise ValueError(f"odometry must be 'auto', 'topic' or 'tf', got {odometry!r}")
-    if not max_extrapolation >= 0:
-        raise ValueError(f"max_extrapolation must be >= 0 seconds, got {max_extrapolation}")
-    if laser_offset is not None:
-        laser_offset = _checked_offset(laser_offset)
-    if laser_upside_down not in (None, True, False):
-        raise ValueError(
-            f"laser_upside_down must be True, False or None, got {laser_upside_down!r}"
-        )
+    laser_offset = _checked_arguments(odometry, max_extrapolation, laser_offset, laser_upside_down)
     bag_path = Path(path)
     if not bag_path.exists():
         raise FileNotFoundError(f"no bag at {bag_path}")
@@ -199,152 +190,38 @@ def read_bag(
 
     typestore = get_typestore(stores.LATEST)
     with _as_value_errors(bag_path), any_reader([bag_path], default_typestore=typestore) as reader:
-        by_type: dict[str, list[str]] = {}
-        for conn in reader.connections:
-            topics = by_type.setdefault(conn.msgtype, [])
-            if conn.topic not in topics:
-                topics.append(conn.topic)
-        scan_name = _pick("LaserScan", by_type.get(LASER_SCAN, []), scan_topic)
-        if scan_name is None:
-            raise ValueError(f"{bag_path}: no sensor_msgs/LaserScan topic in the bag")
-        odom_name: str | None = None
-        if odometry in ("auto", "topic"):
-            odom_name = _pick("Odometry", by_type.get(ODOMETRY, []), odom_topic)
-            if odom_name is None and odometry == "topic":
-                raise ValueError(f"{bag_path}: no nav_msgs/Odometry topic in the bag")
-        all_tf = sorted({t for kind in TF_MESSAGES for t in by_type.get(kind, [])})
-        tf_topics = [t for t in all_tf if t == tf_topic or t in tf_static_topics]
-        if odom_name is None and tf_topic not in tf_topics:
-            what = (
-                f"no {tf_topic} topic"
-                if odometry == "tf"
-                else f"neither a nav_msgs/Odometry topic nor {tf_topic}"
-            )
-            others = f"; tf topics in the bag: {all_tf} (choose with tf_topic=, --tf-topic)"
-            raise ValueError(
-                f"{bag_path}: no odometry: {what} in the bag" + (others if all_tf else "")
-            )
-        wanted = {scan_name, *tf_topics} | ({odom_name} if odom_name else set())
-        connections = [c for c in reader.connections if c.topic in wanted]
-        raw_scans: list[tuple[float, Any]] = []
-        odom_rows: list[tuple[float, float, float, float]] = []
-        odom_child: str | None = None
-        dynamic: dict[tuple[str, str], list[tuple[float, float, float, float]]] = {}
-        first_dynamic: dict[tuple[str, str], Rigid3] = {}
-        static: dict[str, tuple[str, Rigid3]] = {}
-        for conn, recorded, rawdata in reader.messages(connections=connections):
-            msg = reader.deserialize(rawdata, conn.msgtype)
-            if conn.topic == scan_name:
-                raw_scans.append((_stamp(msg.header, recorded), msg))
-            elif conn.topic == odom_name:
-                pose = msg.pose.pose
-                odom_rows.append(
-                    (_stamp(msg.header, recorded), *_planar(pose.position, pose.orientation))
-                )
-                odom_child = _frame(msg.child_frame_id) or odom_child
-            else:
-                for tf in msg.transforms:
-                    parent, child = _frame(tf.header.frame_id), _frame(tf.child_frame_id)
-                    if conn.topic in tf_static_topics:
-                        static[child] = (parent, _rigid(tf, bag_path))
-                        continue
-                    pair = (parent, child)
-                    dynamic.setdefault(pair, []).append(
-                        (
-                            _stamp(tf.header, recorded),
-                            *_planar(tf.transform.translation, tf.transform.rotation),
-                        )
-                    )
-                    if pair not in first_dynamic:
-                        try:  # a broken one (e.g. odometry with a NaN pose) waits for the next
-                            first_dynamic[pair] = _rigid(tf, bag_path)
-                        except ValueError:
-                            pass
+        topics = _choose_topics(
+            reader, bag_path, scan_topic, odom_topic, odometry, tf_topic, tf_static_topics
+        )
+        messages = _read_messages(reader, topics, tf_static_topics, bag_path)
 
-    if not raw_scans:
-        raise ValueError(f"{bag_path}: topic {scan_name} has no messages")
-    if odom_name is not None:
-        source = f"{odom_name} ({ODOMETRY})"
-        base = _frame(base_frame) if base_frame else odom_child
-    else:
-        odom_frame, base = _tf_odometry_frames(dynamic, odom_frame, base_frame, tf_topic, bag_path)
-        odom_rows = dynamic[(odom_frame, base)]
-        source = f"{tf_topic} {odom_frame} -> {base}"
-
-    odom = np.array(odom_rows, dtype=np.float64).reshape(-1, 4)
-    finite = np.isfinite(odom).all(axis=1)
-    skipped_odometry = int(np.count_nonzero(~finite))
-    odom = odom[finite]
-    if not odom.size:
-        detail = f" with a finite pose ({skipped_odometry} without)" if skipped_odometry else ""
-        raise ValueError(f"{bag_path}: the odometry source {source} has no messages{detail}")
-    odom = odom[np.argsort(odom[:, 0], kind="stable")]
-    raw_scans.sort(key=lambda item: item[0])
-    stamps = np.array([s for s, _ in raw_scans])
+    if not messages.scans:
+        raise ValueError(f"{bag_path}: topic {topics.scan} has no messages")
+    odom, source, base, skipped_odometry = _odometry(
+        messages, topics, odom_frame, base_frame, tf_topic, bag_path
+    )
+    messages.scans.sort(key=lambda item: item[0])
+    stamps = np.array([s for s, _ in messages.scans])
     lo, hi = odom[0, 0] - max_extrapolation, odom[-1, 0] + max_extrapolation
     inside = (stamps >= lo) & (stamps <= hi)
     poses = interpolate_poses(odom[:, 0], odom[:, 1:4], stamps)
-
-    # Mounting transforms: /tf_static, else a /tf transform (other than the odometry itself)
-    # taken as constant at its first value.
-    parents = {
-        child: (parent, transform)
-        for (parent, child), transform in first_dynamic.items()
-        if child != base
-    }
-    parents.update(static)
-    odometry_described = source if odom_name is not None else f"{source} on {tf_topic}"
-
-    specs: dict[tuple[Any, ...], LaserSpec] = {}
-    mounts: dict[str, PlanarMount | None] = {}
+    odometry_described = source if topics.odom is not None else f"{source} on {tf_topic}"
+    laser = _LaserMounting(
+        _mount_parents(messages, base),
+        base,
+        odometry_described,
+        laser_offset,
+        laser_upside_down,
+        bag_path,
+    )
     scans: list[LaserScanRecord] = []
-    offset_source = ""
-    for i, (stamp, msg) in enumerate(raw_scans):
+    specs: dict[tuple[Any, ...], LaserSpec] = {}
+    for i, (stamp, msg) in enumerate(messages.scans):
         if not inside[i]:
             continue
-        frame = _frame(msg.header.frame_id)
-        if frame not in mounts:
-            try:
-                mounts[frame] = _laser_mount(parents, base, frame, odometry_described)
-            except ValueError as exc:
-                if laser_offset is None:
-                    raise ValueError(f"{bag_path}: {exc}") from None
-                mounts[frame] = None  # the argument stands in for a transform tf cannot give
-        mount = mounts[frame]
-        tf_upside_down = mount is not None and mount.upside_down
-        upside_down = tf_upside_down if laser_upside_down is None else laser_upside_down
-        if laser_offset is not None:
-            offset = laser_offset
-            offset_source = "argument"
-        elif mount is None:
-            offset, offset_source = (0.0, 0.0, 0.0), "none found (zero)"
-        else:
-            offset, offset_source = mount.offset, mount.description
-        if laser_upside_down is not None:
-            offset_source += " (upside down, as given)" if upside_down else " (upright, as given)"
-        elif upside_down:
-            offset_source += " (upside down)"
+        upside_down, offset = laser.mounting(_frame(msg.header.frame_id))
         ranges = np.asarray(msg.ranges, dtype=np.float32)
-        angle_min, increment = float(msg.angle_min), float(msg.angle_increment)
-        if upside_down:
-            angle_min, increment = -angle_min, -increment
-        key = (
-            angle_min,
-            increment,
-            ranges.size,
-            float(msg.range_min),
-            float(msg.range_max),
-            offset,
-        )
-        spec = specs.get(key)
-        if spec is None:
-            try:
-                spec = LaserSpec(*key)  # type: ignore[arg-type]
-            except (ValueError, TypeError) as exc:
-                raise ValueError(
-                    f"{bag_path}: bad LaserScan geometry on {scan_name}: {exc}"
-                ) from None
-            specs[key] = spec
+        spec = _laser_spec(msg, ranges.size, upside_down, offset, specs, topics.scan, bag_path)
         scans.append(
             LaserScanRecord(stamp=stamp, ranges=ranges, odom=tuple(poses[i].tolist()), laser=spec)
         )
@@ -352,12 +229,268 @@ def read_bag(
         path=bag_path,
         scans=scans,
         odometry=odom,
-        scan_topic=scan_name,
+        scan_topic=topics.scan,
         odometry_source=source,
-        laser_offset_source=offset_source or "none found (zero)",
+        laser_offset_source=laser.offset_source or "none found (zero)",
         dropped_scans=int(np.count_nonzero(~inside)),
         skipped_odometry=skipped_odometry,
     )
+
+
+def _checked_arguments(
+    odometry: str,
+    max_extrapolation: float,
+    laser_offset: tuple[float, float, float] | None,
+    laser_upside_down: bool | None,
+) -> tuple[float, float, float] | None:
+    """Refuses a bad argument of :func:`read_bag`; returns ``laser_offset`` as floats."""
+    if odometry not in ("auto", "topic", "tf"):
+        raise ValueError(f"odometry must be 'auto', 'topic' or 'tf', got {odometry!r}")
+    if not max_extrapolation >= 0:
+        raise ValueError(f"max_extrapolation must be >= 0 seconds, got {max_extrapolation}")
+    if laser_offset is not None:
+        laser_offset = _checked_offset(laser_offset)
+    if laser_upside_down not in (None, True, False):
+        raise ValueError(
+            f"laser_upside_down must be True, False or None, got {laser_upside_down!r}"
+        )
+    return laser_offset
+
+
+@dataclass(frozen=True)
+class _Topics:
+    """The topics read: the scans, the Odometry topic (``None``: odometry from tf), and the tf
+    topics (the dynamic one and the static ones the bag has)."""
+
+    scan: str
+    odom: str | None
+    tf: list[str]
+
+
+def _choose_topics(
+    reader: Any,
+    bag_path: Path,
+    scan_topic: str | None,
+    odom_topic: str | None,
+    odometry: str,
+    tf_topic: str,
+    tf_static_topics: set[str],
+) -> _Topics:
+    """The LaserScan topic, the odometry's source and the tf topics, as asked for or as the
+    bag's only candidates; an error names the candidates when the choice is not clear."""
+    by_type: dict[str, list[str]] = {}
+    for conn in reader.connections:
+        topics = by_type.setdefault(conn.msgtype, [])
+        if conn.topic not in topics:
+            topics.append(conn.topic)
+    scan_name = _pick("LaserScan", by_type.get(LASER_SCAN, []), scan_topic)
+    if scan_name is None:
+        raise ValueError(f"{bag_path}: no sensor_msgs/LaserScan topic in the bag")
+    odom_name: str | None = None
+    if odometry in ("auto", "topic"):
+        odom_name = _pick("Odometry", by_type.get(ODOMETRY, []), odom_topic)
+        if odom_name is None and odometry == "topic":
+            raise ValueError(f"{bag_path}: no nav_msgs/Odometry topic in the bag")
+    all_tf = sorted({t for kind in TF_MESSAGES for t in by_type.get(kind, [])})
+    tf_topics = [t for t in all_tf if t == tf_topic or t in tf_static_topics]
+    if odom_name is None and tf_topic not in tf_topics:
+        what = (
+            f"no {tf_topic} topic"
+            if odometry == "tf"
+            else f"neither a nav_msgs/Odometry topic nor {tf_topic}"
+        )
+        others = f"; tf topics in the bag: {all_tf} (choose with tf_topic=, --tf-topic)"
+        raise ValueError(f"{bag_path}: no odometry: {what} in the bag" + (others if all_tf else ""))
+    return _Topics(scan_name, odom_name, tf_topics)
+
+
+@dataclass
+class _Messages:
+    """What the chosen topics hold.
+
+    Attributes:
+        scans: (stamp s, LaserScan message), in bag order.
+        odometry: the Odometry topic's planar poses (stamp s, x m, y m, theta rad).
+        odometry_child: the Odometry messages' last non-empty ``child_frame_id``.
+        dynamic: every planar pose of each (parent, child) transform on the tf topic.
+        first_dynamic: the first usable 3-D transform of each (parent, child) on the tf topic.
+        static: child → (parent, transform) of the static tf topics (the last one wins).
+    """
+
+    scans: list[tuple[float, Any]] = field(default_factory=list)
+    odometry: list[tuple[float, float, float, float]] = field(default_factory=list)
+    odometry_child: str | None = None
+    dynamic: dict[tuple[str, str], list[tuple[float, float, float, float]]] = field(
+        default_factory=dict
+    )
+    first_dynamic: dict[tuple[str, str], Rigid3] = field(default_factory=dict)
+    static: dict[str, tuple[str, Rigid3]] = field(default_factory=dict)
+
+
+def _read_messages(
+    reader: Any, topics: _Topics, tf_static_topics: set[str], bag_path: Path
+) -> _Messages:
+    """Reads and sorts out the messages of the chosen topics."""
+    wanted = {topics.scan, *topics.tf} | ({topics.odom} if topics.odom else set())
+    connections = [c for c in reader.connections if c.topic in wanted]
+    out = _Messages()
+    for conn, recorded, rawdata in reader.messages(connections=connections):
+        msg = reader.deserialize(rawdata, conn.msgtype)
+        if conn.topic == topics.scan:
+            out.scans.append((_stamp(msg.header, recorded), msg))
+        elif conn.topic == topics.odom:
+            pose = msg.pose.pose
+            out.odometry.append(
+                (_stamp(msg.header, recorded), *_planar(pose.position, pose.orientation))
+            )
+            out.odometry_child = _frame(msg.child_frame_id) or out.odometry_child
+        else:
+            for tf in msg.transforms:
+                parent, child = _frame(tf.header.frame_id), _frame(tf.child_frame_id)
+                if conn.topic in tf_static_topics:
+                    out.static[child] = (parent, _rigid(tf, bag_path))
+                    continue
+                pair = (parent, child)
+                out.dynamic.setdefault(pair, []).append(
+                    (
+                        _stamp(tf.header, recorded),
+                        *_planar(tf.transform.translation, tf.transform.rotation),
+                    )
+                )
+                if pair not in out.first_dynamic:
+                    try:  # a broken one (e.g. odometry with a NaN pose) waits for the next
+                        out.first_dynamic[pair] = _rigid(tf, bag_path)
+                    except ValueError:
+                        pass
+    return out
+
+
+def _odometry(
+    messages: _Messages,
+    topics: _Topics,
+    odom_frame: str | None,
+    base_frame: str | None,
+    tf_topic: str,
+    bag_path: Path,
+) -> tuple[np.ndarray, str, str | None, int]:
+    """The odometry in stamp order with its non-finite poses left out: ``(rows (n, 4), source
+    description, the robot's frame (``None`` when unknown), poses left out)``."""
+    if topics.odom is not None:
+        source = f"{topics.odom} ({ODOMETRY})"
+        base = _frame(base_frame) if base_frame else messages.odometry_child
+        rows = messages.odometry
+    else:
+        odom_frame, base = _tf_odometry_frames(
+            messages.dynamic, odom_frame, base_frame, tf_topic, bag_path
+        )
+        rows = messages.dynamic[(odom_frame, base)]
+        source = f"{tf_topic} {odom_frame} -> {base}"
+    odom = np.array(rows, dtype=np.float64).reshape(-1, 4)
+    finite = np.isfinite(odom).all(axis=1)
+    skipped = int(np.count_nonzero(~finite))
+    odom = odom[finite]
+    if not odom.size:
+        detail = f" with a finite pose ({skipped} without)" if skipped else ""
+        raise ValueError(f"{bag_path}: the odometry source {source} has no messages{detail}")
+    return odom[np.argsort(odom[:, 0], kind="stable")], source, base, skipped
+
+
+def _mount_parents(messages: _Messages, base: str | None) -> dict[str, tuple[str, Rigid3]]:
+    """Mounting transforms, child → (parent, transform): /tf_static, else a /tf transform
+    (other than the odometry itself) taken as constant at its first value."""
+    parents = {
+        child: (parent, transform)
+        for (parent, child), transform in messages.first_dynamic.items()
+        if child != base
+    }
+    parents.update(messages.static)
+    return parents
+
+
+class _LaserMounting:
+    """How the scans of each laser frame sit on the robot: tf's mounting, or the
+    ``laser_offset`` and ``laser_upside_down`` arguments where given. :attr:`offset_source`
+    describes the last scan's (empty before the first)."""
+
+    def __init__(
+        self,
+        parents: dict[str, tuple[str, Rigid3]],
+        base: str | None,
+        odometry_described: str,
+        laser_offset: tuple[float, float, float] | None,
+        laser_upside_down: bool | None,
+        bag_path: Path,
+    ) -> None:
+        self.parents = parents
+        self.base = base
+        self.odometry_described = odometry_described
+        self.laser_offset = laser_offset
+        self.laser_upside_down = laser_upside_down
+        self.bag_path = bag_path
+        self.offset_source = ""
+        self._mounts: dict[str, PlanarMount | None] = {}
+
+    def mounting(self, frame: str) -> tuple[bool, tuple[float, float, float]]:
+        """Whether a scan in ``frame`` is upside down, and its offset (x m, y m, yaw rad)."""
+        if frame not in self._mounts:
+            try:
+                self._mounts[frame] = _laser_mount(
+                    self.parents, self.base, frame, self.odometry_described
+                )
+            except ValueError as exc:
+                if self.laser_offset is None:
+                    raise ValueError(f"{self.bag_path}: {exc}") from None
+                self._mounts[frame] = None  # the argument stands in for what tf cannot give
+        mount = self._mounts[frame]
+        tf_upside_down = mount is not None and mount.upside_down
+        given = self.laser_upside_down
+        upside_down = tf_upside_down if given is None else given
+        if self.laser_offset is not None:
+            offset = self.laser_offset
+            self.offset_source = "argument"
+        elif mount is None:
+            offset, self.offset_source = (0.0, 0.0, 0.0), "none found (zero)"
+        else:
+            offset, self.offset_source = mount.offset, mount.description
+        if given is not None:
+            self.offset_source += (
+                " (upside down, as given)" if upside_down else " (upright, as given)"
+            )
+        elif upside_down:
+            self.offset_source += " (upside down)"
+        return upside_down, offset
+
+
+def _laser_spec(
+    msg: Any,
+    count: int,
+    upside_down: bool,
+    offset: tuple[float, float, float],
+    specs: dict[tuple[Any, ...], LaserSpec],
+    scan_topic: str,
+    bag_path: Path,
+) -> LaserSpec:
+    """The beam geometry of a LaserScan message with ``count`` beams (reversed when upside
+    down), one :class:`LaserSpec` per distinct geometry (kept in ``specs``)."""
+    angle_min, increment = float(msg.angle_min), float(msg.angle_increment)
+    if upside_down:
+        angle_min, increment = -angle_min, -increment
+    key = (
+        angle_min,
+        increment,
+        count,
+        float(msg.range_min),
+        float(msg.range_max),
+        offset,
+    )
+    spec = specs.get(key)
+    if spec is None:
+        try:
+            spec = LaserSpec(*key)  # type: ignore[arg-type]
+        except (ValueError, TypeError) as exc:
+            raise ValueError(f"{bag_path}: bad LaserScan geometry on {scan_topic}: {exc}") from None
+        specs[key] = spec
+    return spec
 
 
 def _checked_offset(offset: tuple[float, float, float]) -> tuple[float, float, float]:
