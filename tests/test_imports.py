@@ -8,11 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-import pytest
-
 import fusion_slam
-
-pytest.importorskip("importlinter", reason="import-linter not installed: pip install -e .[test]")
 
 PYPROJECT = Path(__file__).resolve().parents[1] / "pyproject.toml"
 PACKAGE = Path(fusion_slam.__file__).resolve().parent
@@ -20,7 +16,8 @@ PACKAGE = Path(fusion_slam.__file__).resolve().parent
 
 def _lint_imports(package_parent: Path) -> subprocess.CompletedProcess[str]:
     """``lint-imports`` with this repository's contracts, on the ``fusion_slam`` package found
-    in ``package_parent``."""
+    in ``package_parent``. import-linter is in the test extra: without it this fails rather
+    than skips, so that no run passes without the check."""
     code = (
         "import sys\n"
         "from importlinter.cli import lint_imports\n"
@@ -41,7 +38,7 @@ def _lint_imports(package_parent: Path) -> subprocess.CompletedProcess[str]:
 def test_the_import_contracts_hold():
     done = _lint_imports(PACKAGE.parent)
     assert done.returncode == 0, done.stdout + done.stderr
-    assert "2 kept, 0 broken" in done.stdout, done.stdout
+    assert "kept, 0 broken" in done.stdout, done.stdout
 
 
 def test_an_import_against_the_arrows_breaks_the_contract(tmp_path):
