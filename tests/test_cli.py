@@ -258,7 +258,7 @@ def test_quiet_hides_notes_but_not_warnings(capsys, tmp_path):
 def test_results_are_printed_when_the_outputs_cannot_be_written(capsys, tmp_path, monkeypatch):
     import errno
 
-    import fusion_slam.io.outputs as outputs
+    import fusion_slam.pipeline.outputs as outputs
 
     def disk_full(*_args, **_kwargs):
         raise OSError(errno.ENOSPC, "No space left on device")
@@ -691,7 +691,7 @@ def test_particle_count_error_names_the_bound(capsys, value):
 
 
 def test_set_reads_exponent_floats(capsys):
-    from fusion_slam.cli import _assignment
+    from fusion_slam.cli.options import _assignment
 
     assert _assignment("linear_update=1e-1") == ("linear_update", 0.1)
     assert _assignment("scan_latency=2E-3") == ("scan_latency", 0.002)
@@ -775,7 +775,8 @@ def test_console_script_subprocess(tmp_path):
 
 
 def test_a_negative_first_number_after_route_or_laser_offset(capsys, tmp_path):
-    from fusion_slam.cli import _attach_negative_values, build_parser
+    from fusion_slam.cli import build_parser
+    from fusion_slam.cli.options import attach_negative_values as _attach_negative_values
 
     argv = ["run", "sim:turtlebot3_world", "--route", "-2,-0.5;0,-1.5", "--seed", "-1"]
     assert _attach_negative_values(argv) == [
