@@ -11,7 +11,7 @@ import pytest
 from _room import LASER, drive, room_segments, scan
 from fusion_slam import FusionSlam, SlamConfig
 from fusion_slam.geometry import interpolate_poses, relative
-from fusion_slam.latency import estimate_scan_latency
+from fusion_slam.pipeline.latency import estimate_scan_latency
 from fusion_slam.pipeline.sources import open_source
 
 STEP_S = 0.2
