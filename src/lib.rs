@@ -1,5 +1,6 @@
 //! fusion_slam: Rao-Blackwellized particle filter SLAM (GMapping-style) with the fusion particle
-//! filter. The core owes nothing to Python; the `python` feature adds the pyo3 bindings.
+//! filter. The core owes nothing to Python: the pyo3 bindings are the crate
+//! `crates/fusion_slam_py`.
 //!
 //! One concept per module: [`pose`] (planar poses, the one angle wrap), [`laser`] (beam
 //! geometry, prepared scans), [`latency`] (odometry at the scan's acquisition time), [`grid`]
@@ -38,6 +39,3 @@ pub use laser::{LaserGeometry, PreparedScan};
 pub use pose::{wrap_angle, Pose2};
 pub use resampling::Resampler;
 pub use trajectory::Between;
-
-#[cfg(feature = "python")]
-mod python;

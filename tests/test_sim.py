@@ -12,14 +12,14 @@ import pytest
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.io.carmen import read_carmen
 from fusion_slam.laser import LaserSpec
-from fusion_slam.sim import WORLDS_DIR, Frame, Simulator
+from fusion_slam.sim import Frame, Simulator
 
 BODY_RADIUS = 0.105
 
 
 def _surfaces(world: str) -> tuple[np.ndarray, np.ndarray]:
     """Segments (k, 4) and circles (m, 3) read straight from the world file."""
-    data = json.loads((WORLDS_DIR / f"{world}.json").read_text())
+    data = json.loads(Simulator.world_json(world))
     segs, circles = [], []
     for s in data["shapes"]:
         if s["kind"] == "circle":

@@ -82,6 +82,9 @@ class Simulator:
         (x m, y m, yaw rad); controller: follower tuning. Raises ValueError / TypeError."""
     @staticmethod
     def builtin_worlds() -> list[str]: ...
+    @staticmethod
+    def builtin_world_json(name: str) -> str:
+        """The JSON text of a built-in world; ValueError for an unknown name."""
     @property
     def world_name(self) -> str: ...
     @property

@@ -29,10 +29,7 @@ from fusion_slam.eval._geometry import wrap_angle
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
 
-__all__ = ["Frame", "Simulator", "WORLDS_DIR"]
-
-WORLDS_DIR = Path(__file__).with_name("worlds")
-"""Directory of the built-in world files (JSON; see ``crates/sim2d/src/world_file.rs``)."""
+__all__ = ["Frame", "Simulator"]
 
 Pose = tuple[float, float, float]
 
@@ -149,6 +146,13 @@ class Simulator:
     def worlds() -> list[str]:
         """Names of the built-in worlds."""
         return list(_core.Simulator.builtin_worlds())
+
+    @staticmethod
+    def world_json(name: str) -> str:
+        """The JSON text of the built-in world ``name`` (see :meth:`worlds`; the format is
+        ``crates/sim2d/src/world_file.rs``). The files live in ``crates/sim2d/worlds/`` and are
+        built into the compiled module. Raises ``ValueError`` for an unknown name."""
+        return _core.Simulator.builtin_world_json(name)
 
     @property
     def world(self) -> str:

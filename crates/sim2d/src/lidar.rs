@@ -101,7 +101,10 @@ impl LidarSpec {
             return bad("rate_hz must be > 0");
         }
         if !(self.range_noise_std >= 0.0 && self.range_noise_std.is_finite()) {
-            return bad("range_noise_std must be >= 0 metres");
+            return bad(&format!(
+                "range_noise_std must be >= 0 metres, got {}",
+                self.range_noise_std
+            ));
         }
         if !(self.offset.x.is_finite()
             && self.offset.y.is_finite()

@@ -141,13 +141,17 @@ impl World {
 
     /// One of the built-in worlds by name (see [`World::builtin_names`]).
     pub fn builtin(name: &str) -> Result<Self, SimError> {
-        let json = worlds::builtin_json(name).ok_or_else(|| {
+        Self::from_json(Self::builtin_json(name)?)
+    }
+
+    /// The JSON text of the built-in world `name` (the crate's `worlds/<name>.json`).
+    pub fn builtin_json(name: &str) -> Result<&'static str, SimError> {
+        worlds::builtin_json(name).ok_or_else(|| {
             SimError::UnknownWorld(format!(
                 "'{name}'; built-in worlds: {}",
                 worlds::BUILTIN_NAMES.join(", ")
             ))
-        })?;
-        Self::from_json(json)
+        })
     }
 
     /// Names of the built-in worlds.
@@ -306,6 +310,15 @@ impl World {
             .ray_distance(origin, direction)
             .unwrap_or(f64::from(toi));
         (refined <= max_range).then_some(refined)
+    }
+
+    /// [`World::distance_to_surface`] of every point, computed in parallel.
+    pub fn distances_to_surface(&self, points: &[[f64; 2]]) -> Vec<f64> {
+        use rayon::prelude::*;
+        points
+            .par_iter()
+            .map(|p| self.distance_to_surface(*p))
+            .collect()
     }
 
     /// Distance (metres) from `point` to the nearest surface (0 on a surface; points inside a

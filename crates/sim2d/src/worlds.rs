@@ -1,5 +1,5 @@
-//! The built-in worlds, embedded from the Python package's data files
-//! (`python/fusion_slam/worlds/*.json`), so Rust tests and benches load them by name.
+//! The built-in worlds, embedded from this crate's `worlds/*.json` (written by
+//! `tools/make_worlds.py`), so Rust tests, benches and the Python package load them by name.
 //!
 //! - `turtlebot3_world`, `turtlebot3_house`: the TurtleBot3 Gazebo worlds (ROBOTIS,
 //!   `turtlebot3_simulations`; see each file's `source`), geometry at the lidar plane.
@@ -17,10 +17,10 @@ pub const BUILTIN_NAMES: [&str; 4] = [
 ];
 
 const BUILTIN_JSON: [&str; 4] = [
-    include_str!("../../../python/fusion_slam/worlds/turtlebot3_world.json"),
-    include_str!("../../../python/fusion_slam/worlds/turtlebot3_house.json"),
-    include_str!("../../../python/fusion_slam/worlds/office_loop.json"),
-    include_str!("../../../python/fusion_slam/worlds/long_corridor.json"),
+    include_str!("../worlds/turtlebot3_world.json"),
+    include_str!("../worlds/turtlebot3_house.json"),
+    include_str!("../worlds/office_loop.json"),
+    include_str!("../worlds/long_corridor.json"),
 ];
 
 /// The JSON text of a built-in world.

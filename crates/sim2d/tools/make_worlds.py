@@ -2,7 +2,7 @@
 routes of all built-in worlds (clearance of every route segment from every surface).
 
 Run from the repository root: `python crates/sim2d/tools/make_worlds.py [--check-only]`.
-Writes python/fusion_slam/worlds/{office_loop,long_corridor}.json and adds/updates the `route`
+Writes crates/sim2d/worlds/{office_loop,long_corridor}.json and adds/updates the `route`
 of the TurtleBot3 worlds (their other keys are left as copied from the shared files).
 """
 
@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-WORLDS = Path(__file__).resolve().parents[3] / "python" / "fusion_slam" / "worlds"
+WORLDS = Path(__file__).resolve().parents[1] / "worlds"
 WALL = 0.15  # wall thickness, metres
 ROBOT_RADIUS = 0.105  # TurtleBot3 Burger footprint radius, metres
 MIN_CLEARANCE = 0.25  # required distance from a route segment to any surface, metres

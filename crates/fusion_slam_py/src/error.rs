@@ -1,14 +1,39 @@
-//! The one place where core errors become Python exceptions.
+//! The one place where the core's and the simulator's errors become Python exceptions.
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::{PyErr, PyResult};
 
-use crate::error::SlamError;
+use fusion_slam::SlamError;
+use sim2d::SimError;
 
-pub fn to_py(e: SlamError) -> PyErr {
+/// A refused configuration or step: `ValueError`.
+pub fn slam_err(e: SlamError) -> PyErr {
     match e {
         SlamError::Config(_) | SlamError::Input(_) => PyValueError::new_err(e.to_string()),
     }
+}
+
+/// The exception a simulator error raises: every one is a bad argument from Python's point of
+/// view, so `ValueError`.
+fn sim_exception(e: &SimError) -> fn(String) -> PyErr {
+    match e {
+        SimError::InvalidWorld(_)
+        | SimError::UnknownWorld(_)
+        | SimError::UnknownPreset(_)
+        | SimError::InvalidParameter(_)
+        | SimError::PoseInCollision(_)
+        | SimError::Io(_) => |m| PyValueError::new_err(m),
+    }
+}
+
+/// A simulator error as a Python exception.
+pub fn sim_err(e: SimError) -> PyErr {
+    sim_exception(&e)(e.to_string())
+}
+
+/// [`sim_err`] for the argument `what`, which the message names first.
+pub fn sim_err_in(what: &str, e: SimError) -> PyErr {
+    sim_exception(&e)(format!("{what}: {e}"))
 }
 
 /// A panic in the core is a bug: report it as `RuntimeError` instead of aborting.

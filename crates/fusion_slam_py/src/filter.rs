@@ -6,14 +6,15 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt};
 
-use super::error::{guarded, to_py};
-use crate::config::{Method, SlamConfig};
-use crate::error::SlamError;
-use crate::filter::SlamFilter;
-use crate::laser::LaserGeometry;
-use crate::pose::Pose2;
-use crate::resampling::Resampler;
-use crate::trajectory::Between;
+use fusion_slam::config::{Method, SlamConfig};
+use fusion_slam::filter::SlamFilter;
+use fusion_slam::laser::LaserGeometry;
+use fusion_slam::pose::Pose2;
+use fusion_slam::resampling::Resampler;
+use fusion_slam::trajectory::Between;
+use fusion_slam::SlamError;
+
+use crate::error::{guarded, slam_err};
 
 fn get<'py, T: FromPyObjectOwned<'py>>(
     value: &Bound<'py, PyAny>,
@@ -116,7 +117,7 @@ fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<SlamConfig> {
             }
         }
     }
-    c.validate().map_err(to_py)?;
+    c.validate().map_err(slam_err)?;
     Ok(c)
 }
 
@@ -173,7 +174,7 @@ impl PyFilter {
     fn __copy__(&self) -> PyResult<Self> {
         guarded(|| {
             Ok(Self {
-                inner: self.inner.try_clone().map_err(to_py)?,
+                inner: self.inner.try_clone().map_err(slam_err)?,
             })
         })
     }
@@ -195,9 +196,9 @@ impl PyFilter {
     ) -> PyResult<Self> {
         let config = config_from_dict(config)?;
         guarded(|| {
-            let geometry = laser_geometry(laser).map_err(to_py)?;
+            let geometry = laser_geometry(laser).map_err(slam_err)?;
             let initial = initial_pose.map(|(x, y, t)| Pose2::new(x, y, t));
-            let inner = SlamFilter::new(config, geometry, initial).map_err(to_py)?;
+            let inner = SlamFilter::new(config, geometry, initial).map_err(slam_err)?;
             Ok(Self { inner })
         })
     }
@@ -220,12 +221,12 @@ impl PyFilter {
         let inner = &mut self.inner;
         py.detach(|| {
             guarded(|| match laser {
-                None => inner.step(&ranges, odom, stamp).map_err(to_py),
+                None => inner.step(&ranges, odom, stamp).map_err(slam_err),
                 Some(laser) => {
-                    let geometry = laser_geometry(laser).map_err(to_py)?;
+                    let geometry = laser_geometry(laser).map_err(slam_err)?;
                     inner
                         .step_with_laser(&geometry, &ranges, odom, stamp)
-                        .map_err(to_py)
+                        .map_err(slam_err)
                 }
             })
         })
@@ -246,7 +247,11 @@ impl PyFilter {
             y: odom.1,
             theta: odom.2,
         };
-        guarded(|| self.inner.validate_step(&ranges, &o, stamp).map_err(to_py))
+        guarded(|| {
+            self.inner
+                .validate_step(&ranges, &o, stamp)
+                .map_err(slam_err)
+        })
     }
 
     /// (n, 4) array: stamp s, x m, y m, theta rad of the best particle (or `particle`) for

@@ -13,15 +13,10 @@ use pyo3::types::{PyDict, PyFloat, PyInt};
 
 use sim2d::{
     FollowerConfig, Frame, LidarSpec, OdometryNoise, Pose2, RobotParams, Route, RouteRun,
-    SimConfig, SimError, Simulator, TrueGrid, World,
+    SimConfig, Simulator, TrueGrid, World,
 };
 
-use super::error::guarded;
-
-/// Every simulator error is a bad argument from Python's point of view.
-fn sim_err(e: SimError) -> PyErr {
-    PyValueError::new_err(e.to_string())
-}
+use crate::error::{guarded, sim_err, sim_err_in};
 
 /// Runs `f` without the GIL; a panic becomes `RuntimeError` instead of aborting.
 fn detached<T: Send>(py: Python<'_>, f: impl FnOnce() -> T + Send) -> PyResult<T> {
@@ -109,8 +104,7 @@ fn follower_config(value: Option<&Bound<'_, PyDict>>) -> PyResult<FollowerConfig
             ],
         )?;
     }
-    c.validate()
-        .map_err(|e| PyValueError::new_err(format!("controller: {e}")))?;
+    c.validate().map_err(|e| sim_err_in("controller", e))?;
     Ok(c)
 }
 
@@ -166,12 +160,7 @@ impl PySimulator {
             ..SimConfig::default()
         };
         if let Some(sigma) = range_noise {
-            if !(sigma.is_finite() && sigma >= 0.0) {
-                return Err(PyValueError::new_err(format!(
-                    "range_noise must be >= 0 metres, got {sigma}"
-                )));
-            }
-            config.lidar.range_noise_std = sigma;
+            config.lidar.range_noise_std = sigma; // checked with the lidar by Simulator::new
         }
         if let Some((x, y, yaw)) = laser_offset {
             config.lidar.offset = Pose2::new(x, y, yaw);
@@ -193,6 +182,12 @@ impl PySimulator {
     #[staticmethod]
     fn builtin_worlds() -> Vec<&'static str> {
         World::builtin_names().to_vec()
+    }
+
+    /// The JSON text of the built-in world `name` (sim2d's `worlds/<name>.json`).
+    #[staticmethod]
+    fn builtin_world_json(name: &str) -> PyResult<&'static str> {
+        World::builtin_json(name).map_err(sim_err)
     }
 
     /// The world's name.
@@ -451,12 +446,7 @@ impl PySimulator {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let pts = points_of(&points)?;
         let world = self.sim.world().clone();
-        let d: Vec<f64> = detached(py, || {
-            use rayon::prelude::*;
-            pts.par_iter()
-                .map(|p| world.distance_to_surface(*p))
-                .collect()
-        })?;
+        let d = detached(py, || world.distances_to_surface(&pts))?;
         Ok(Array1::from(d).into_pyarray(py))
     }
 
