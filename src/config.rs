@@ -1,7 +1,7 @@
 //! Filter configuration. Field names follow ALGORITHM.md; the GMapping parameter each one
 //! corresponds to is given in brackets. The Python `SlamConfig` mirrors these fields.
 
-use crate::error::SlamError;
+use crate::error::{Shown, SlamError};
 use crate::resampling::Resampler;
 
 /// Which particle filter runs (ALGORITHM.md, "The three filters").
@@ -180,26 +180,6 @@ impl Default for SlamConfig {
     }
 }
 
-fn positive(name: &str, v: f64) -> Result<(), SlamError> {
-    if v.is_finite() && v > 0.0 {
-        Ok(())
-    } else {
-        Err(SlamError::config(format!(
-            "{name} must be a finite number > 0, got {v}"
-        )))
-    }
-}
-
-fn non_negative(name: &str, v: f64) -> Result<(), SlamError> {
-    if v.is_finite() && v >= 0.0 {
-        Ok(())
-    } else {
-        Err(SlamError::config(format!(
-            "{name} must be a finite number >= 0, got {v}"
-        )))
-    }
-}
-
 /// The most particles a filter may have.
 pub const MAX_PARTICLES: usize = 100_000;
 /// The most worker threads (0 = one per core).
@@ -213,102 +193,355 @@ pub const MAX_KERNEL_SIZE: u32 = 16;
 pub const MIN_RESOLUTION: f64 = 1e-4;
 /// The longest scan latency, seconds (the odometry of that long is kept for interpolation).
 pub const MAX_SCAN_LATENCY_S: f64 = 60.0;
+/// The most poses of the fused proposal's sample grid.
+pub const MAX_PROPOSAL_SAMPLES: f64 = 4096.0;
+/// The largest value of an integer field without a limit of its own (it fits 32 bits).
+const MAX_PLAIN_INT: i128 = i32::MAX as i128;
 
-impl SlamConfig {
-    /// Checks every value; the message names the parameter and what it must be.
-    pub fn validate(&self) -> Result<(), SlamError> {
-        if self.particles < 1 {
-            return Err(SlamError::config(format!(
-                "particles must be >= 1, got {}",
-                self.particles
-            )));
+/// A field's value given by name, as a caller outside Rust has it (see [`SlamConfig::set`]).
+#[derive(Clone, Debug, PartialEq)]
+pub enum ConfigValue {
+    /// A flag.
+    Bool(bool),
+    /// An integer, wide enough for any `u64` and for negative values to be refused by name.
+    Int(i128),
+    /// A number (an integer field does not take one).
+    Float(f64),
+    /// A name, for `method` and `resampler`.
+    Str(String),
+}
+
+/// What a field holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FieldKind {
+    /// `true` or `false`.
+    Bool,
+    /// A whole number ([`Bounds::Int`] gives its range).
+    Int,
+    /// A number; [`ConfigValue::Int`] is taken as its float.
+    Float,
+    /// One of the names of [`Bounds::OneOf`].
+    Choice,
+}
+
+/// The values a field accepts. Every float bound but [`Bounds::NotNan`] also wants it finite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Bounds {
+    /// Any bool.
+    AnyBool,
+    /// An integer in `least..=most`.
+    Int {
+        /// The smallest value.
+        least: i128,
+        /// The largest value.
+        most: i128,
+    },
+    /// Any finite number.
+    Finite,
+    /// Any number but NaN (±inf included).
+    NotNan,
+    /// Finite and > 0.
+    Positive,
+    /// Finite and at least `least` (a finer resolution than [`MIN_RESOLUTION`]).
+    AtLeast {
+        /// The smallest value.
+        least: f64,
+    },
+    /// Finite and >= 0.
+    NonNegative,
+    /// Finite, >= 0 and at most `most` (in `unit`).
+    NonNegativeAtMost {
+        /// The largest value.
+        most: f64,
+        /// The unit the message gives `most` in.
+        unit: &'static str,
+    },
+    /// In the open interval (0, 1).
+    OpenUnit,
+    /// In the closed interval [0, 1].
+    ClosedUnit,
+    /// One of these names.
+    OneOf(&'static [&'static str]),
+}
+
+impl Bounds {
+    /// The largest value allowed, when there is one (the table behind Python's `_core.LIMITS`).
+    pub fn most(&self) -> Option<ConfigValue> {
+        match *self {
+            Bounds::Int { most, .. } => Some(ConfigValue::Int(most)),
+            Bounds::NonNegativeAtMost { most, .. } => Some(ConfigValue::Float(most)),
+            _ => None,
         }
-        for (name, value, most) in [
-            ("particles", self.particles, MAX_PARTICLES),
-            ("threads", self.threads, MAX_THREADS),
-            ("iterations", self.iterations as usize, MAX_ITERATIONS),
-        ] {
-            if value > most {
-                return Err(SlamError::config(format!(
-                    "{name} must be <= {most}, got {value}"
-                )));
+    }
+}
+
+/// A field's place in [`SlamConfig`], typed.
+enum Slot<'a> {
+    Bool(&'a mut bool),
+    Usize(&'a mut usize),
+    U32(&'a mut u32),
+    U64(&'a mut u64),
+    Float(&'a mut f64),
+    Method(&'a mut Method),
+    Resampler(&'a mut Resampler),
+}
+
+/// One field of [`SlamConfig`]: its name (the Python `SlamConfig`'s too), its bounds, and
+/// where it lives. [`FIELDS`] lists them all.
+pub struct Field {
+    /// The field's name.
+    pub name: &'static str,
+    /// The values it accepts.
+    pub bounds: Bounds,
+    slot: for<'a> fn(&'a mut SlamConfig) -> Slot<'a>,
+}
+
+macro_rules! field {
+    ($name:ident, $slot:ident, $bounds:expr) => {
+        Field {
+            name: stringify!($name),
+            bounds: $bounds,
+            slot: |c| Slot::$slot(&mut c.$name),
+        }
+    };
+}
+
+const METHODS: &[&str] = &["rbpf", "gmapping", "fusion"];
+const RESAMPLERS: &[&str] = &["systematic", "residual", "multinomial"];
+
+const fn ints(least: i128, most: i128) -> Bounds {
+    Bounds::Int { least, most }
+}
+
+/// Every field of [`SlamConfig`] in declaration order, with its bounds: the one list the
+/// bindings set fields by and Python's `SlamConfig` is checked against.
+pub const FIELDS: &[Field] = &[
+    field!(method, Method, Bounds::OneOf(METHODS)),
+    field!(particles, Usize, ints(1, MAX_PARTICLES as i128)),
+    field!(seed, U64, ints(0, u64::MAX as i128)),
+    field!(threads, Usize, ints(0, MAX_THREADS as i128)),
+    field!(
+        resolution,
+        Float,
+        Bounds::AtLeast {
+            least: MIN_RESOLUTION
+        }
+    ),
+    field!(occ_threshold, Float, Bounds::OpenUnit),
+    field!(max_range, Float, Bounds::NonNegative),
+    field!(max_usable_range, Float, Bounds::NonNegative),
+    field!(clear_no_return, Bool, Bounds::AnyBool),
+    field!(kernel_size, U32, ints(0, MAX_KERNEL_SIZE as i128)),
+    field!(score_sigma, Float, Bounds::Positive),
+    field!(likelihood_sigma, Float, Bounds::Positive),
+    field!(unmatched_distance, Float, Bounds::Positive),
+    field!(observation_gain, Float, Bounds::Positive),
+    field!(beam_skip, Usize, ints(0, MAX_PLAIN_INT)),
+    field!(linear_step, Float, Bounds::Positive),
+    field!(angular_step, Float, Bounds::Positive),
+    field!(iterations, U32, ints(0, MAX_ITERATIONS as i128)),
+    field!(min_score, Float, Bounds::Finite),
+    field!(alpha1, Float, Bounds::NonNegative),
+    field!(alpha2, Float, Bounds::NonNegative),
+    field!(alpha3, Float, Bounds::NonNegative),
+    field!(alpha4, Float, Bounds::NonNegative),
+    // A floor > 0 keeps the motion density finite.
+    field!(motion_min_std_xy, Float, Bounds::Positive),
+    field!(motion_min_std_theta, Float, Bounds::Positive),
+    field!(linear_update, Float, Bounds::NonNegative),
+    field!(angular_update, Float, Bounds::NonNegative),
+    // Negative (-inf included) = never.
+    field!(temporal_update, Float, Bounds::NotNan),
+    field!(resample_threshold, Float, Bounds::ClosedUnit),
+    field!(resampler, Resampler, Bounds::OneOf(RESAMPLERS)),
+    field!(sample_range_xy, Float, Bounds::NonNegative),
+    field!(sample_step_xy, Float, Bounds::NonNegative),
+    field!(sample_range_theta, Float, Bounds::NonNegative),
+    field!(sample_step_theta, Float, Bounds::NonNegative),
+    field!(fused_proposal, Bool, Bounds::AnyBool),
+    field!(fused_weight, Bool, Bounds::AnyBool),
+    field!(fused_resampling, Bool, Bounds::AnyBool),
+    field!(
+        scan_latency,
+        Float,
+        Bounds::NonNegativeAtMost {
+            most: MAX_SCAN_LATENCY_S,
+            unit: "s"
+        }
+    ),
+    field!(smoother_pose_std_xy, Float, Bounds::Positive),
+    field!(smoother_pose_std_theta, Float, Bounds::Positive),
+    field!(smoother_odom_std_xy, Float, Bounds::Positive),
+    field!(smoother_odom_std_theta, Float, Bounds::Positive),
+];
+
+/// The field named `name`.
+pub fn field(name: &str) -> Result<&'static Field, SlamError> {
+    FIELDS
+        .iter()
+        .find(|f| f.name == name)
+        .ok_or_else(|| SlamError::config(format!("unknown configuration key {name:?}")))
+}
+
+fn choice_name(choices: &[&'static str], matches: impl Fn(&str) -> bool) -> &'static str {
+    choices
+        .iter()
+        .copied()
+        .find(|c| matches(c))
+        .expect("every variant has a name in the table")
+}
+
+impl Field {
+    /// What the field holds.
+    pub fn kind(&self) -> FieldKind {
+        match (self.slot)(&mut SlamConfig::default()) {
+            Slot::Bool(_) => FieldKind::Bool,
+            Slot::Usize(_) | Slot::U32(_) | Slot::U64(_) => FieldKind::Int,
+            Slot::Float(_) => FieldKind::Float,
+            Slot::Method(_) | Slot::Resampler(_) => FieldKind::Choice,
+        }
+    }
+
+    /// The field's value in `config`.
+    pub fn value_in(&self, config: &SlamConfig) -> ConfigValue {
+        let mut c = config.clone();
+        let choices = match self.bounds {
+            Bounds::OneOf(names) => names,
+            _ => &[],
+        };
+        match (self.slot)(&mut c) {
+            Slot::Bool(v) => ConfigValue::Bool(*v),
+            Slot::Usize(v) => ConfigValue::Int(*v as i128),
+            Slot::U32(v) => ConfigValue::Int(*v as i128),
+            Slot::U64(v) => ConfigValue::Int(*v as i128),
+            Slot::Float(v) => ConfigValue::Float(*v),
+            Slot::Method(v) => {
+                let v = *v;
+                ConfigValue::Str(choice_name(choices, |n| Method::parse(n) == Some(v)).into())
+            }
+            Slot::Resampler(v) => {
+                let v = *v;
+                ConfigValue::Str(choice_name(choices, |n| Resampler::parse(n) == Some(v)).into())
             }
         }
-        positive("resolution", self.resolution)?;
-        if self.resolution < MIN_RESOLUTION {
-            return Err(SlamError::config(format!(
-                "resolution must be at least {MIN_RESOLUTION} m (0.1 mm), got {} m: cells that \
-                 fine resolve nothing a laser measures, and the map's tile limit would be \
-                 reached within metres",
-                self.resolution
-            )));
+    }
+
+    /// The field's default value.
+    pub fn default_value(&self) -> ConfigValue {
+        self.value_in(&SlamConfig::default())
+    }
+
+    /// Checks `value` against the field's bounds; the message names the field.
+    pub fn check(&self, value: &ConfigValue) -> Result<(), SlamError> {
+        let name = self.name;
+        let fail = |what: String| Err(SlamError::config(format!("{name} must be {what}")));
+        match (self.bounds, value) {
+            (Bounds::AnyBool, ConfigValue::Bool(_)) => Ok(()),
+            (Bounds::Int { least, .. }, ConfigValue::Int(v)) if *v < least => {
+                fail(format!(">= {least}, got {v}"))
+            }
+            (Bounds::Int { most, .. }, ConfigValue::Int(v)) if *v > most => {
+                fail(format!("<= {most}, got {v}"))
+            }
+            (Bounds::Int { .. }, ConfigValue::Int(_)) => Ok(()),
+            (Bounds::OneOf(names), ConfigValue::Str(s)) => {
+                if names.contains(&s.as_str()) {
+                    Ok(())
+                } else {
+                    let listed: Vec<String> = names.iter().map(|n| format!("'{n}'")).collect();
+                    fail(format!("one of ({}), got '{s}'", listed.join(", ")))
+                }
+            }
+            (bounds, ConfigValue::Float(v)) if self.kind() == FieldKind::Float => {
+                check_number(name, bounds, *v)
+            }
+            (_, ConfigValue::Int(v)) if self.kind() == FieldKind::Float => {
+                check_number(name, self.bounds, *v as f64)
+            }
+            _ => fail(format!("{}, got {value:?}", self.kind().described())),
         }
-        if !(self.occ_threshold > 0.0 && self.occ_threshold < 1.0) {
-            return Err(SlamError::config(format!(
-                "occ_threshold must be in (0, 1), got {}",
-                self.occ_threshold
-            )));
+    }
+
+    /// Checks `value` and stores it in `config`.
+    pub fn set(&self, config: &mut SlamConfig, value: ConfigValue) -> Result<(), SlamError> {
+        self.check(&value)?;
+        let choice = |v: &ConfigValue| match v {
+            ConfigValue::Str(s) => s.clone(),
+            _ => String::new(),
+        };
+        // `check` made sure the value is of the field's kind and within its bounds, so the
+        // integer casts below cannot truncate.
+        match ((self.slot)(config), value) {
+            (Slot::Bool(s), ConfigValue::Bool(v)) => *s = v,
+            (Slot::Usize(s), ConfigValue::Int(v)) => *s = v as usize,
+            (Slot::U32(s), ConfigValue::Int(v)) => *s = v as u32,
+            (Slot::U64(s), ConfigValue::Int(v)) => *s = v as u64,
+            (Slot::Float(s), ConfigValue::Float(v)) => *s = v,
+            (Slot::Float(s), ConfigValue::Int(v)) => *s = v as f64,
+            (Slot::Method(s), v) => *s = Method::parse(&choice(&v)).expect("checked"),
+            (Slot::Resampler(s), v) => *s = Resampler::parse(&choice(&v)).expect("checked"),
+            _ => unreachable!("check refuses a value of another kind"),
         }
-        non_negative("max_range", self.max_range)?;
-        non_negative("max_usable_range", self.max_usable_range)?;
-        if self.kernel_size > MAX_KERNEL_SIZE {
-            return Err(SlamError::config(format!(
-                "kernel_size must be <= {MAX_KERNEL_SIZE} cells, got {}",
-                self.kernel_size
-            )));
+        Ok(())
+    }
+}
+
+impl FieldKind {
+    fn described(self) -> &'static str {
+        match self {
+            FieldKind::Bool => "a bool",
+            FieldKind::Int => "an int",
+            FieldKind::Float => "a number",
+            FieldKind::Choice => "a string",
         }
-        positive("score_sigma", self.score_sigma)?;
-        positive("likelihood_sigma", self.likelihood_sigma)?;
-        positive("unmatched_distance", self.unmatched_distance)?;
-        positive("observation_gain", self.observation_gain)?;
-        positive("linear_step", self.linear_step)?;
-        positive("angular_step", self.angular_step)?;
-        positive("smoother_pose_std_xy", self.smoother_pose_std_xy)?;
-        positive("smoother_pose_std_theta", self.smoother_pose_std_theta)?;
-        positive("smoother_odom_std_xy", self.smoother_odom_std_xy)?;
-        positive("smoother_odom_std_theta", self.smoother_odom_std_theta)?;
-        if !self.min_score.is_finite() {
-            return Err(SlamError::config("min_score must be finite"));
-        }
-        for (n, v) in [
-            ("alpha1", self.alpha1),
-            ("alpha2", self.alpha2),
-            ("alpha3", self.alpha3),
-            ("alpha4", self.alpha4),
-            ("motion_min_std_xy", self.motion_min_std_xy),
-            ("motion_min_std_theta", self.motion_min_std_theta),
-            ("linear_update", self.linear_update),
-            ("angular_update", self.angular_update),
-            ("sample_range_xy", self.sample_range_xy),
-            ("sample_step_xy", self.sample_step_xy),
-            ("sample_range_theta", self.sample_range_theta),
-            ("sample_step_theta", self.sample_step_theta),
-            ("scan_latency", self.scan_latency),
-        ] {
-            non_negative(n, v)?;
-        }
-        if self.motion_min_std_xy <= 0.0 || self.motion_min_std_theta <= 0.0 {
-            return Err(SlamError::config(
-                "motion_min_std_xy and motion_min_std_theta must be > 0 (they keep the motion density finite)",
-            ));
-        }
-        if self.scan_latency > MAX_SCAN_LATENCY_S {
-            return Err(SlamError::config(format!(
-                "scan_latency must be <= {MAX_SCAN_LATENCY_S} s, got {}",
-                self.scan_latency
-            )));
-        }
-        if self.temporal_update.is_nan() {
-            return Err(SlamError::config(
-                "temporal_update must be a number (negative = off)",
-            ));
-        }
-        if !(self.resample_threshold.is_finite() && (0.0..=1.0).contains(&self.resample_threshold))
-        {
-            return Err(SlamError::config(format!(
-                "resample_threshold must be in [0, 1], got {}",
-                self.resample_threshold
-            )));
+    }
+}
+
+fn check_number(name: &str, bounds: Bounds, v: f64) -> Result<(), SlamError> {
+    let fail = |what: String| {
+        Err(SlamError::config(format!(
+            "{name} must be {what}, got {}",
+            Shown(v)
+        )))
+    };
+    if bounds == Bounds::NotNan {
+        return if v.is_nan() {
+            fail("a number (negative = off)".into())
+        } else {
+            Ok(())
+        };
+    }
+    if !v.is_finite() {
+        return fail("finite".into());
+    }
+    match bounds {
+        Bounds::Positive if v <= 0.0 => fail("> 0".into()),
+        Bounds::AtLeast { .. } if v <= 0.0 => fail("> 0".into()),
+        Bounds::AtLeast { least } if v < least => Err(SlamError::config(format!(
+            "{name} must be at least {least} m (0.1 mm), got {} m: cells that fine resolve \
+             nothing a laser measures, and the map's tile limit would be reached within metres",
+            Shown(v)
+        ))),
+        Bounds::NonNegative if v < 0.0 => fail(">= 0".into()),
+        Bounds::NonNegativeAtMost { .. } if v < 0.0 => fail(">= 0".into()),
+        Bounds::NonNegativeAtMost { most, unit } if v > most => fail(format!("<= {most} {unit}")),
+        Bounds::OpenUnit if !(v > 0.0 && v < 1.0) => fail("in (0, 1)".into()),
+        Bounds::ClosedUnit if !(0.0..=1.0).contains(&v) => fail("in [0, 1]".into()),
+        _ => Ok(()),
+    }
+}
+
+impl SlamConfig {
+    /// Sets the field `name` from `value`, checked against the field's bounds (the others are
+    /// checked together by [`SlamConfig::validate`]).
+    pub fn set(&mut self, name: &str, value: ConfigValue) -> Result<(), SlamError> {
+        field(name)?.set(self, value)
+    }
+
+    /// Checks every value; the message names the parameter and what it must be.
+    pub fn validate(&self) -> Result<(), SlamError> {
+        for f in FIELDS {
+            f.check(&f.value_in(self))?;
         }
         // Counted in floating point: a tiny step must not wrap an integer.
         let k = |r: f64, s: f64| {
@@ -320,9 +553,10 @@ impl SlamConfig {
         };
         let samples = k(self.sample_range_xy, self.sample_step_xy).powi(2)
             * k(self.sample_range_theta, self.sample_step_theta);
-        if samples.is_nan() || samples > 4096.0 {
+        if samples.is_nan() || samples > MAX_PROPOSAL_SAMPLES {
             return Err(SlamError::config(format!(
-                "the fused proposal grid has {samples} poses; at most 4096 are allowed"
+                "the fused proposal grid has {samples} poses; at most {MAX_PROPOSAL_SAMPLES} \
+                 are allowed"
             )));
         }
         Ok(())
@@ -358,6 +592,88 @@ mod tests {
         );
         assert!(c(MIN_RESOLUTION).validate().is_ok());
         assert!(c(0.001).validate().is_ok());
+    }
+
+    #[test]
+    fn the_table_holds_every_field_once_with_defaults_that_pass() {
+        let mut names: Vec<&str> = FIELDS.iter().map(|f| f.name).collect();
+        let count = names.len();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), count);
+        // Setting every field to its default gives the default config back.
+        let mut c = SlamConfig::default();
+        for f in FIELDS {
+            c.set(f.name, f.default_value()).unwrap();
+            f.check(&f.default_value()).unwrap();
+        }
+        assert_eq!(format!("{c:?}"), format!("{:?}", SlamConfig::default()));
+    }
+
+    #[test]
+    fn set_checks_the_value_and_names_the_field() {
+        let mut c = SlamConfig::default();
+        c.set("particles", ConfigValue::Int(7)).unwrap();
+        c.set("resolution", ConfigValue::Int(1)).unwrap();
+        c.set("method", ConfigValue::Str("rbpf".into())).unwrap();
+        c.set("resampler", ConfigValue::Str("residual".into()))
+            .unwrap();
+        c.set("fused_weight", ConfigValue::Bool(false)).unwrap();
+        assert_eq!(c.particles, 7);
+        assert_eq!(c.resolution, 1.0);
+        assert_eq!(c.method, Method::Rbpf);
+        assert_eq!(c.resampler, Resampler::Residual);
+        assert!(!c.fused_weight);
+        let err = |name: &str, v: ConfigValue| c.clone().set(name, v).unwrap_err().to_string();
+        assert!(err("particles", ConfigValue::Int(0)).contains("particles must be >= 1, got 0"));
+        assert!(err("seed", ConfigValue::Int(1 << 64))
+            .contains("seed must be <= 18446744073709551615, got 18446744073709551616"));
+        assert!(err("threads", ConfigValue::Float(2.0)).contains("threads must be an int"));
+        assert!(err("method", ConfigValue::Str("ekf".into()))
+            .contains("method must be one of ('rbpf', 'gmapping', 'fusion'), got 'ekf'"));
+        assert!(err("speed", ConfigValue::Int(3)).contains("unknown configuration key \"speed\""));
+    }
+
+    #[test]
+    fn validate_names_the_field_out_of_bounds() {
+        let refused = |c: SlamConfig| c.validate().unwrap_err().to_string();
+        let msg = refused(SlamConfig {
+            resolution: f64::INFINITY,
+            ..SlamConfig::default()
+        });
+        assert!(msg.contains("resolution must be finite, got inf"), "{msg}");
+        let msg = refused(SlamConfig {
+            occ_threshold: 1.5,
+            ..SlamConfig::default()
+        });
+        assert!(
+            msg.contains("occ_threshold must be in (0, 1), got 1.5"),
+            "{msg}"
+        );
+        let msg = refused(SlamConfig {
+            motion_min_std_xy: 0.0,
+            ..SlamConfig::default()
+        });
+        assert!(
+            msg.contains("motion_min_std_xy must be > 0, got 0.0"),
+            "{msg}"
+        );
+        let msg = refused(SlamConfig {
+            temporal_update: f64::NAN,
+            ..SlamConfig::default()
+        });
+        assert!(msg.contains("temporal_update must be a number"), "{msg}");
+        // Negative (and -inf) means never.
+        let never = SlamConfig {
+            temporal_update: f64::NEG_INFINITY,
+            ..SlamConfig::default()
+        };
+        assert!(never.validate().is_ok());
+        let msg = refused(SlamConfig {
+            particles: MAX_PARTICLES + 1,
+            ..SlamConfig::default()
+        });
+        assert!(msg.contains("particles must be <= 100000"), "{msg}");
     }
 
     #[test]

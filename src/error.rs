@@ -32,3 +32,50 @@ impl fmt::Display for SlamError {
 }
 
 impl std::error::Error for SlamError {}
+
+/// A float as Python prints it (`1e-06`, `0.0`, `nan`), so messages read the same from Rust
+/// and from Python.
+pub(crate) struct Shown(pub(crate) f64);
+
+impl fmt::Display for Shown {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        if v.is_nan() {
+            return f.write_str("nan");
+        }
+        if v.is_infinite() {
+            return f.write_str(if v > 0.0 { "inf" } else { "-inf" });
+        }
+        // Rust's shortest round-trip form switches to an exponent where Python's does; only
+        // the exponent is written differently (`1e-6` against `1e-06`, `1e16` against `1e+16`).
+        let text = format!("{v:?}");
+        match text.split_once('e') {
+            None => f.write_str(&text),
+            Some((mantissa, exp)) => {
+                let (sign, digits) = match exp.strip_prefix('-') {
+                    Some(d) => ('-', d),
+                    None => ('+', exp),
+                };
+                write!(f, "{mantissa}e{sign}{digits:0>2}")
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn floats_read_as_python_prints_them() {
+        let shown = |v: f64| Shown(v).to_string();
+        assert_eq!(shown(1e-6), "1e-06");
+        assert_eq!(shown(1e16), "1e+16");
+        assert_eq!(shown(-2.5e-7), "-2.5e-07");
+        assert_eq!(shown(1e300), "1e+300");
+        assert_eq!(shown(0.0), "0.0");
+        assert_eq!(shown(0.05), "0.05");
+        assert_eq!(shown(f64::NAN), "nan");
+        assert_eq!(shown(f64::NEG_INFINITY), "-inf");
+    }
+}

@@ -1,7 +1,7 @@
 //! Laser geometry (beam angles, valid range interval, mounting pose) and the prepared scan the
 //! filter works on (beam endpoints in the laser frame, computed once per scan).
 
-use crate::error::SlamError;
+use crate::error::{Shown, SlamError};
 use crate::pose::Pose2;
 
 /// Geometry of a 2D laser scanner. Beam `k` points at `angle_min + k·angle_increment` radians
@@ -36,28 +36,14 @@ impl LaserGeometry {
         range_max: f64,
         offset: Pose2,
     ) -> Result<Self, SlamError> {
-        if count == 0 || count > MAX_BEAMS {
-            return Err(SlamError::config(format!(
-                "laser count must be in 1..={MAX_BEAMS}, got {count}"
-            )));
-        }
-        if !angle_min.is_finite() || !angle_increment.is_finite() || angle_increment == 0.0 {
-            return Err(SlamError::config(
-                "laser angle_min must be finite and angle_increment finite and non-zero (radians)",
-            ));
-        }
-        if !(range_min.is_finite()
-            && range_max.is_finite()
-            && range_min >= 0.0
-            && range_max > range_min)
-        {
-            return Err(SlamError::config(format!(
-                "laser ranges must satisfy 0 <= range_min < range_max (metres), got {range_min}, {range_max}"
-            )));
-        }
-        if !offset.is_finite() {
-            return Err(SlamError::config("laser offset must be finite"));
-        }
+        Self::check(
+            angle_min,
+            angle_increment,
+            count as i128,
+            range_min,
+            range_max,
+            offset,
+        )?;
         let (sin, cos) = (0..count)
             .map(|k| (angle_min + k as f64 * angle_increment).sin_cos())
             .unzip();
@@ -70,6 +56,67 @@ impl LaserGeometry {
             cos,
             sin,
         })
+    }
+
+    /// The rules a geometry must follow, without building it; `count` is taken as any
+    /// integer so that a caller's negative or huge count is refused by the same message.
+    pub fn check(
+        angle_min: f64,
+        angle_increment: f64,
+        count: i128,
+        range_min: f64,
+        range_max: f64,
+        offset: Pose2,
+    ) -> Result<(), SlamError> {
+        let fail = |msg: String| Err(SlamError::config(format!("laser {msg}")));
+        if !(1..=MAX_BEAMS as i128).contains(&count) {
+            return fail(format!("count must be in 1..={MAX_BEAMS}, got {count}"));
+        }
+        for (name, v) in [
+            ("angle_min", angle_min),
+            ("angle_increment", angle_increment),
+            ("range_min", range_min),
+            ("range_max", range_max),
+        ] {
+            if !v.is_finite() {
+                return fail(format!("{name} must be finite, got {}", Shown(v)));
+            }
+        }
+        if angle_increment == 0.0 {
+            return fail("angle_increment must be non-zero (radians)".into());
+        }
+        // Up to a full turn, give or take half a beam: drivers and logs round the increment
+        // (the TurtleBot3 Gazebo laser's 360 beams run from 0 to 6.28319 rad, both ends
+        // included; a CARMEN log prints 0.5° as 0.008727 rad).
+        let span = angle_increment.abs() * (count - 1) as f64;
+        if span > std::f64::consts::TAU + 0.5 * angle_increment.abs() {
+            return fail(format!(
+                "covers more than 360 degrees: |angle_increment| * (count - 1) = {} rad",
+                Shown(span)
+            ));
+        }
+        if range_min < 0.0 {
+            return fail(format!(
+                "range_min must be >= 0 metres, got {}",
+                Shown(range_min)
+            ));
+        }
+        if range_max <= range_min {
+            return fail(format!(
+                "range_max ({} m) must exceed range_min ({} m)",
+                Shown(range_max),
+                Shown(range_min)
+            ));
+        }
+        if !offset.is_finite() {
+            return fail(format!(
+                "offset must be finite, got ({}, {}, {})",
+                Shown(offset.x),
+                Shown(offset.y),
+                Shown(offset.theta)
+            ));
+        }
+        Ok(())
     }
 
     /// Number of beams.
@@ -147,6 +194,34 @@ impl PreparedScan {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_full_turn_is_allowed_give_or_take_half_a_beam() {
+        let inc = std::f64::consts::TAU / 360.0;
+        let laser = |count| LaserGeometry::new(0.0, inc, count, 0.1, 5.0, Pose2::IDENTITY);
+        assert!(laser(361).is_ok()); // both ends at exactly 2π apart
+        let err = laser(362).unwrap_err().to_string();
+        assert!(err.contains("more than 360 degrees"), "{err}");
+        // The TurtleBot3 Gazebo laser: 360 beams from 0 to 6.28319 rad, both ends included.
+        #[allow(clippy::approx_constant)]
+        let tb3 = 6.28319 / 359.0;
+        assert!(LaserGeometry::new(0.0, tb3, 360, 0.12, 3.5, Pose2::IDENTITY).is_ok());
+        // A negative increment counts the same.
+        assert!(LaserGeometry::new(0.0, -inc, 362, 0.1, 5.0, Pose2::IDENTITY).is_err());
+    }
+
+    #[test]
+    fn a_count_out_of_range_is_refused_by_value() {
+        let check = |count| LaserGeometry::check(0.0, 0.01, count, 0.1, 5.0, Pose2::IDENTITY);
+        for count in [0, -3, MAX_BEAMS as i128 + 1] {
+            let err = check(count).unwrap_err().to_string();
+            assert!(
+                err.contains(&format!("count must be in 1..={MAX_BEAMS}, got {count}")),
+                "{err}"
+            );
+        }
+        assert!(check(1).is_ok());
+    }
 
     #[test]
     fn negative_increment_and_no_returns() {

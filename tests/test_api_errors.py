@@ -151,7 +151,7 @@ def test_core_rejects_invalid_config_even_without_python_checks():
         _core.Filter({"speed": 3}, geometry, None)
     with pytest.raises(TypeError, match="a number"):
         _core.Filter({"resolution": "fine"}, geometry, None)
-    with pytest.raises(ValueError, match="seed.*out of range"):
+    with pytest.raises(ValueError, match="seed must be <= 18446744073709551615"):
         _core.Filter({"seed": 2**64}, geometry, None)
     with pytest.raises(ValueError, match="threads must be <= 1024"):
         _core.Filter({"threads": 2**40}, geometry, None)

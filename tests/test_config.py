@@ -136,3 +136,40 @@ def test_from_dict_and_to_dict_round_trip():
     assert SlamConfig.from_dict(c.to_dict()) == c
     with pytest.raises(ValueError, match="unknown SlamConfig"):
         SlamConfig.from_dict({"partcles": 3})
+
+
+def test_fields_and_defaults_are_the_cores():
+    # The core (src/config.rs, FIELDS) owns the fields, their defaults and bounds; the
+    # dataclass repeats names and defaults only to type and document them.
+    from dataclasses import fields
+
+    from fusion_slam import _core
+
+    assert [f.name for f in fields(SlamConfig)] == list(_core.CONFIG_DEFAULTS)
+    defaults = SlamConfig().to_dict()
+    assert defaults == _core.CONFIG_DEFAULTS
+    for name, value in _core.CONFIG_DEFAULTS.items():
+        assert type(defaults[name]) is type(value), name
+
+
+def test_limits_come_from_the_field_table():
+    from fusion_slam import _core
+
+    assert _core.LIMITS["particles"] == 100_000 and _core.LIMITS["seed"] == 2**64 - 1
+    assert _core.LIMITS["scan_latency"] == 60.0 and _core.LIMITS["beams"] == 2**20
+    for name in set(_core.LIMITS) - {"beams"}:
+        with pytest.raises(ValueError, match=f"{name} must be <="):
+            SlamConfig(**{name: type(_core.LIMITS[name])(_core.LIMITS[name] * 2)})
+
+
+def test_the_typed_names_are_the_cores():
+    from typing import get_args
+
+    from fusion_slam.config import Method, ResamplerName
+
+    for name, names in (("method", Method), ("resampler", ResamplerName)):
+        for value in get_args(names):
+            assert getattr(SlamConfig(**{name: value}), name) == value
+        listed = ", ".join(repr(v) for v in get_args(names))
+        with pytest.raises(ValueError, match=rf"{name} must be one of \({listed}\)"):
+            SlamConfig(**{name: "other"})

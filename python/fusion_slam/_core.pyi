@@ -5,12 +5,37 @@ from typing import Any, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["__version__", "LIMITS", "Filter", "Simulator"]
+__all__ = [
+    "__version__",
+    "LIMITS",
+    "CONFIG_DEFAULTS",
+    "validate_config",
+    "validate_laser",
+    "Filter",
+    "Simulator",
+]
 
 __version__: str
 LIMITS: dict[str, int | float]
-"""The core's upper bounds: the config's particles, threads, iterations, kernel_size and
-scan_latency (s), and a laser's beams."""
+"""The core's upper bounds (src/config.rs, FIELDS): every config field that has one (particles,
+seed, threads, kernel_size, beam_skip, iterations, scan_latency in s), and a laser's beams."""
+CONFIG_DEFAULTS: dict[str, bool | int | float | str]
+"""Every config field's default, in the core's order (the fields of ``SlamConfig``)."""
+
+def validate_config(config: dict[str, Any]) -> None:
+    """Raises what ``Filter(config, ...)`` would for the config (dict of SlamConfig fields):
+    ``ValueError`` naming the field out of bounds, ``TypeError`` for a value of the wrong type."""
+
+def validate_laser(
+    angle_min: float,
+    angle_increment: float,
+    count: int,
+    range_min: float,
+    range_max: float,
+    offset: tuple[float, float, float],
+) -> None:
+    """Raises ``ValueError`` for a laser geometry ``Filter`` would refuse (angles rad, ranges m,
+    offset (x m, y m, yaw rad)), naming the field."""
 
 @final
 class Filter:

@@ -19,23 +19,6 @@ __all__ = ["SlamConfig", "GMAPPING_PARAMETERS", "GMAPPING_NO_EQUIVALENT"]
 Method = Literal["rbpf", "gmapping", "fusion"]
 ResamplerName = Literal["systematic", "residual", "multinomial"]
 
-# Upper bounds of the int fields: the core's own limits, and the seed's 64 bits (the other
-# int fields must fit 32 bits).
-_INT_MAX: dict[str, int] = {
-    **{
-        name: int(_core.LIMITS[name])
-        for name in ("particles", "threads", "iterations", "kernel_size")
-    },
-    "seed": 2**64 - 1,
-}
-# The finest map resolution, metres. Finer cells resolve nothing a laser rangefinder measures
-# (range precision is millimetres at best; 1 mm cells are plausible, micrometres are not), and
-# the map's tile limit (src/grid.rs, MAX_TILES) spans only about 6.5 m at 0.1 mm, so one scan
-# of a room would already exceed it, with an error that reads like an odometry jump.
-_MIN_RESOLUTION_M = 1e-4
-_METHODS = ("rbpf", "gmapping", "fusion")
-_RESAMPLERS = ("systematic", "residual", "multinomial")
-
 
 @dataclass(frozen=True)
 class SlamConfig:
@@ -165,94 +148,27 @@ class SlamConfig:
     """Trajectory smoother: odometry's heading error, radians per √(metre of motion)."""
 
     def __post_init__(self) -> None:
+        # Python's part is the types: numpy scalars become plain bool, int and float, and a
+        # value of the wrong type is a TypeError. Every bound is the core's
+        # (src/config.rs, FIELDS), which refuses the config with a ValueError naming the field.
         for f in fields(self):
             value = getattr(self, f.name)
             expected = f.type if isinstance(f.type, str) else f.type.__name__
-            if expected in ("bool",):
+            if expected == "bool":
                 if not isinstance(value, (bool, np.bool_)):
                     raise TypeError(f"SlamConfig.{f.name} must be a bool, got {value!r}")
                 object.__setattr__(self, f.name, bool(value))
             elif expected == "int":
                 if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer)):
                     raise TypeError(f"SlamConfig.{f.name} must be an int, got {value!r}")
-                value = int(value)
-                object.__setattr__(self, f.name, value)
-                least = 1 if f.name == "particles" else 0
-                if value < least:
-                    raise ValueError(f"SlamConfig.{f.name} must be >= {least}, got {value}")
-                most = _INT_MAX.get(f.name, 2**31 - 1)
-                if value > most:
-                    raise ValueError(f"SlamConfig.{f.name} must be <= {most}, got {value}")
+                object.__setattr__(self, f.name, int(value))
             elif expected == "float":
                 if isinstance(value, (bool, np.bool_)) or not isinstance(
                     value, (int, float, np.integer, np.floating)
                 ):
                     raise TypeError(f"SlamConfig.{f.name} must be a number, got {value!r}")
-                value = as_float(value)
-                if math.isnan(value) or (math.isinf(value) and f.name != "temporal_update"):
-                    raise ValueError(f"SlamConfig.{f.name} must be finite, got {value}")
-                object.__setattr__(self, f.name, value)
-        if self.method not in _METHODS:
-            raise ValueError(f"SlamConfig.method must be one of {_METHODS}, got {self.method!r}")
-        if self.resampler not in _RESAMPLERS:
-            raise ValueError(
-                f"SlamConfig.resampler must be one of {_RESAMPLERS}, got {self.resampler!r}"
-            )
-        positive = (
-            "resolution",
-            "score_sigma",
-            "likelihood_sigma",
-            "unmatched_distance",
-            "observation_gain",
-            "linear_step",
-            "angular_step",
-            "motion_min_std_xy",
-            "motion_min_std_theta",
-            "smoother_pose_std_xy",
-            "smoother_pose_std_theta",
-            "smoother_odom_std_xy",
-            "smoother_odom_std_theta",
-        )
-        for name in positive:
-            if getattr(self, name) <= 0.0:
-                raise ValueError(f"SlamConfig.{name} must be > 0, got {getattr(self, name)}")
-        if self.resolution < _MIN_RESOLUTION_M:
-            raise ValueError(
-                f"SlamConfig.resolution must be at least {_MIN_RESOLUTION_M:g} m (0.1 mm), got "
-                f"{self.resolution:g} m: cells that fine resolve nothing a laser measures, and "
-                "the map's tile limit would be reached within metres"
-            )
-        non_negative = (
-            "max_range",
-            "max_usable_range",
-            "alpha1",
-            "alpha2",
-            "alpha3",
-            "alpha4",
-            "linear_update",
-            "angular_update",
-            "sample_range_xy",
-            "sample_step_xy",
-            "sample_range_theta",
-            "sample_step_theta",
-            "scan_latency",
-        )
-        for name in non_negative:
-            if getattr(self, name) < 0.0:
-                raise ValueError(f"SlamConfig.{name} must be >= 0, got {getattr(self, name)}")
-        if self.scan_latency > _core.LIMITS["scan_latency"]:
-            raise ValueError(
-                f"SlamConfig.scan_latency must be <= {_core.LIMITS['scan_latency']:g} s, got "
-                f"{self.scan_latency}"
-            )
-        if not 0.0 < self.occ_threshold < 1.0:
-            raise ValueError(
-                f"SlamConfig.occ_threshold must be in (0, 1), got {self.occ_threshold}"
-            )
-        if not 0.0 <= self.resample_threshold <= 1.0:
-            raise ValueError(
-                f"SlamConfig.resample_threshold must be in [0, 1], got {self.resample_threshold}"
-            )
+                object.__setattr__(self, f.name, as_float(value))
+        _core.validate_config(self.to_dict())
 
     def replace(self, **changes: Any) -> SlamConfig:
         """A copy with some fields changed (validated again)."""

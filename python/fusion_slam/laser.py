@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,51 +38,36 @@ class LaserSpec:
     offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def __post_init__(self) -> None:
-        def finite(name: str, value: object) -> float:
+        # Python's part is the types (plain floats and an int, a 3-tuple offset; TypeError
+        # otherwise); the geometry's rules are the core's (src/laser.rs,
+        # LaserGeometry::check), which raises ValueError naming the field.
+        def number(name: str, value: object) -> float:
             if isinstance(value, bool) or not isinstance(
                 value, (int, float, np.floating, np.integer)
             ):
                 raise TypeError(f"LaserSpec.{name} must be a number, got {type(value).__name__}")
-            v = as_float(value)
-            if not math.isfinite(v):
-                raise ValueError(f"LaserSpec.{name} must be finite, got {v}")
-            return v
+            return as_float(value)
 
-        object.__setattr__(self, "angle_min", finite("angle_min", self.angle_min))
-        object.__setattr__(self, "angle_increment", finite("angle_increment", self.angle_increment))
-        object.__setattr__(self, "range_min", finite("range_min", self.range_min))
-        object.__setattr__(self, "range_max", finite("range_max", self.range_max))
+        for name in ("angle_min", "angle_increment", "range_min", "range_max"):
+            object.__setattr__(self, name, number(name, getattr(self, name)))
         if isinstance(self.count, bool) or not isinstance(self.count, (int, np.integer)):
             raise TypeError(f"LaserSpec.count must be an int, got {type(self.count).__name__}")
         object.__setattr__(self, "count", int(self.count))
-        most = int(_core.LIMITS["beams"])
-        if not 1 <= self.count <= most:
-            raise ValueError(f"LaserSpec.count must be in 1..{most}, got {self.count}")
-        if self.angle_increment == 0.0:
-            raise ValueError("LaserSpec.angle_increment must be non-zero (radians)")
-        # Up to a full turn, give or take half a beam: drivers and logs round the increment
-        # (the TurtleBot3 Gazebo laser's 360 beams run from 0 to 6.28319 rad, both ends
-        # included; a CARMEN log prints 0.5° as 0.008727 rad).
-        span = abs(self.angle_increment) * (self.count - 1)
-        if span > 2.0 * math.pi + 0.5 * abs(self.angle_increment):
-            raise ValueError(
-                "LaserSpec covers more than 360 degrees: |angle_increment| * (count - 1) = "
-                f"{span} rad"
-            )
-        if self.range_min < 0.0:
-            raise ValueError(f"LaserSpec.range_min must be >= 0 metres, got {self.range_min}")
-        if self.range_max <= self.range_min:
-            raise ValueError(
-                f"LaserSpec.range_max ({self.range_max} m) must exceed "
-                f"range_min ({self.range_min} m)"
-            )
         try:
-            off = tuple(finite(f"offset[{i}]", v) for i, v in enumerate(self.offset))
+            off = tuple(number(f"offset[{i}]", v) for i, v in enumerate(self.offset))
         except TypeError as exc:
             raise TypeError(f"LaserSpec.offset must be (x, y, yaw): {exc}") from None
         if len(off) != 3:
             raise ValueError(f"LaserSpec.offset must have 3 values (x, y, yaw), got {len(off)}")
         object.__setattr__(self, "offset", off)
+        _core.validate_laser(
+            self.angle_min,
+            self.angle_increment,
+            self.count,
+            self.range_min,
+            self.range_max,
+            self.offset,
+        )
 
     @property
     def angle_max(self) -> float:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Literal, NamedTuple, get_args
@@ -98,10 +97,7 @@ def _as_pose(value: object, name: str) -> tuple[float, float, float]:
     for i, v in enumerate(value):
         if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
             raise TypeError(f"{name}[{i}] must be a number, got {v!r}")
-        f = as_float(v)
-        if not math.isfinite(f):
-            raise ValueError(f"{name} must be finite, got {tuple(value)}")
-        out.append(f)
+        out.append(as_float(v))  # the core refuses a pose that is not finite
     return out[0], out[1], out[2]
 
 
@@ -143,7 +139,6 @@ class FusionSlam:
         self._laser = laser
         self._core = _core.Filter(config.to_dict(), _geometry(laser), init)
         self._initial_pose = Pose(*init) if init is not None else Pose(0.0, 0.0, 0.0)
-        self._last_stamp: float | None = None
 
     def __copy__(self) -> FusionSlam:
         """An independent filter in the same state: stepping one leaves the other as it was.
@@ -216,8 +211,6 @@ class FusionSlam:
             )
         if arr.ndim != 1:
             raise ValueError(f"ranges must be 1-D with {beams} values, got shape {arr.shape}")
-        if arr.shape[0] != beams:
-            raise ValueError(f"ranges has {arr.shape[0]} values but the laser has {beams} beams")
         o = _as_pose(odom, "odom")
         if stamp is None:
             t = float(self.steps)
@@ -227,15 +220,12 @@ class FusionSlam:
             ):
                 raise TypeError(f"stamp must be a number of seconds, got {stamp!r}")
             t = as_float(stamp)
-            if not math.isfinite(t):
-                raise ValueError(f"stamp must be finite, got {t}")
-        if self._last_stamp is not None and t < self._last_stamp:
-            raise ValueError(f"stamps must not decrease: got {t} s after {self._last_stamp} s")
+        # The core checks the rest (the beam count, finite odometry and stamp, stamps that do
+        # not decrease, a map within bounds) before it changes anything.
         geometry = None if new_laser is None else _geometry(new_laser)
         x, y, th = self._core.step(np.ascontiguousarray(arr, dtype=np.float64), o, t, geometry)
         if new_laser is not None:
             self._laser = new_laser
-        self._last_stamp = t
         return Pose(x, y, th)
 
     @property

@@ -6,119 +6,113 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt};
 
-use fusion_slam::config::{Method, SlamConfig};
+use fusion_slam::config::{self, ConfigValue, FieldKind, SlamConfig};
 use fusion_slam::filter::SlamFilter;
-use fusion_slam::laser::LaserGeometry;
+use fusion_slam::laser::{LaserGeometry, MAX_BEAMS};
 use fusion_slam::pose::Pose2;
-use fusion_slam::resampling::Resampler;
 use fusion_slam::trajectory::Between;
 use fusion_slam::SlamError;
 
 use crate::error::{guarded, slam_err};
 
+/// `value` as a `T`; `name` (e.g. "config seed") and `what` ("an int") say in the error what
+/// was expected.
 fn get<'py, T: FromPyObjectOwned<'py>>(
     value: &Bound<'py, PyAny>,
-    key: &str,
+    name: &str,
     what: &str,
 ) -> PyResult<T> {
     value.extract::<T>().map_err(|_| {
         let repr = value.repr().map(|r| r.to_string()).unwrap_or_default();
         if value.is_instance_of::<PyInt>() && !value.is_instance_of::<PyBool>() {
             // An int of the right kind that does not fit: say so, not "must be an int".
-            PyValueError::new_err(format!(
-                "config {key} must be {what}; {repr} is out of range"
-            ))
+            PyValueError::new_err(format!("{name} must be {what}; {repr} is out of range"))
         } else {
-            PyTypeError::new_err(format!("config {key} must be {what}, got {repr}"))
+            PyTypeError::new_err(format!("{name} must be {what}, got {repr}"))
         }
     })
 }
 
-/// Builds the core configuration from a dict of `SlamConfig` field names.
+/// Builds the core configuration from a dict of `SlamConfig` field names: each value is
+/// converted to its field's kind, then set and checked by the core.
 fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<SlamConfig> {
     let mut c = SlamConfig::default();
     for (k, v) in d.iter() {
         let key: String = k.extract()?;
-        let key = key.as_str();
-        match key {
-            "method" => {
-                let name: String = get(&v, key, "a string")?;
-                c.method = Method::parse(&name).ok_or_else(|| {
-                    PyValueError::new_err(format!(
-                        "unknown method {name:?}; expected 'rbpf', 'gmapping' or 'fusion'"
-                    ))
-                })?;
-            }
-            "resampler" => {
-                let name: String = get(&v, key, "a string")?;
-                c.resampler = Resampler::parse(&name).ok_or_else(|| {
-                    PyValueError::new_err(format!(
-                        "unknown resampler {name:?}; expected 'systematic', 'residual' or 'multinomial'"
-                    ))
-                })?;
-            }
-            "particles" => {
-                let n: i64 = get(&v, key, "an int")?;
-                if n < 1 {
-                    return Err(PyValueError::new_err(format!(
-                        "particles must be >= 1, got {n}"
-                    )));
-                }
-                c.particles = n as usize;
-            }
-            "seed" => c.seed = get::<u64>(&v, key, "a non-negative int")?,
-            "threads" => c.threads = get::<usize>(&v, key, "a non-negative int")?,
-            "beam_skip" => c.beam_skip = get::<usize>(&v, key, "a non-negative int")?,
-            "kernel_size" => c.kernel_size = get::<u32>(&v, key, "a non-negative int")?,
-            "iterations" => c.iterations = get::<u32>(&v, key, "a non-negative int")?,
-            "clear_no_return" => c.clear_no_return = get(&v, key, "a bool")?,
-            "fused_proposal" => c.fused_proposal = get(&v, key, "a bool")?,
-            "fused_weight" => c.fused_weight = get(&v, key, "a bool")?,
-            "fused_resampling" => c.fused_resampling = get(&v, key, "a bool")?,
-            _ => {
-                let slot: &mut f64 = match key {
-                    "resolution" => &mut c.resolution,
-                    "occ_threshold" => &mut c.occ_threshold,
-                    "max_range" => &mut c.max_range,
-                    "max_usable_range" => &mut c.max_usable_range,
-                    "score_sigma" => &mut c.score_sigma,
-                    "likelihood_sigma" => &mut c.likelihood_sigma,
-                    "unmatched_distance" => &mut c.unmatched_distance,
-                    "observation_gain" => &mut c.observation_gain,
-                    "linear_step" => &mut c.linear_step,
-                    "angular_step" => &mut c.angular_step,
-                    "min_score" => &mut c.min_score,
-                    "alpha1" => &mut c.alpha1,
-                    "alpha2" => &mut c.alpha2,
-                    "alpha3" => &mut c.alpha3,
-                    "alpha4" => &mut c.alpha4,
-                    "motion_min_std_xy" => &mut c.motion_min_std_xy,
-                    "motion_min_std_theta" => &mut c.motion_min_std_theta,
-                    "linear_update" => &mut c.linear_update,
-                    "angular_update" => &mut c.angular_update,
-                    "temporal_update" => &mut c.temporal_update,
-                    "resample_threshold" => &mut c.resample_threshold,
-                    "sample_range_xy" => &mut c.sample_range_xy,
-                    "sample_step_xy" => &mut c.sample_step_xy,
-                    "sample_range_theta" => &mut c.sample_range_theta,
-                    "sample_step_theta" => &mut c.sample_step_theta,
-                    "scan_latency" => &mut c.scan_latency,
-                    "smoother_pose_std_xy" => &mut c.smoother_pose_std_xy,
-                    "smoother_pose_std_theta" => &mut c.smoother_pose_std_theta,
-                    "smoother_odom_std_xy" => &mut c.smoother_odom_std_xy,
-                    "smoother_odom_std_theta" => &mut c.smoother_odom_std_theta,
-                    _ => {
-                        return Err(PyValueError::new_err(format!(
-                            "unknown configuration key {key:?}"
-                        )))
-                    }
-                };
-                *slot = get::<f64>(&v, key, "a number")?;
-            }
-        }
+        let field = config::field(&key).map_err(slam_err)?;
+        let name = format!("config {key}");
+        let value = match field.kind() {
+            FieldKind::Bool => ConfigValue::Bool(get(&v, &name, "a bool")?),
+            FieldKind::Int => ConfigValue::Int(get(&v, &name, "an int")?),
+            FieldKind::Float => ConfigValue::Float(get(&v, &name, "a number")?),
+            FieldKind::Choice => ConfigValue::Str(get(&v, &name, "a string")?),
+        };
+        field.set(&mut c, value).map_err(slam_err)?;
     }
     c.validate().map_err(slam_err)?;
     Ok(c)
+}
+
+/// A core value as a Python object.
+fn py_value<'py>(py: Python<'py>, value: ConfigValue) -> PyResult<Bound<'py, PyAny>> {
+    Ok(match value {
+        ConfigValue::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
+        ConfigValue::Int(i) => i.into_pyobject(py)?.into_any(),
+        ConfigValue::Float(f) => f.into_pyobject(py)?.into_any(),
+        ConfigValue::Str(s) => s.into_pyobject(py)?.into_any(),
+    })
+}
+
+/// `_core.validate_config(config)`: raises what `Filter(config, ...)` would for the config.
+#[pyfunction]
+pub fn validate_config(config: &Bound<'_, PyDict>) -> PyResult<()> {
+    config_from_dict(config).map(|_| ())
+}
+
+/// `_core.CONFIG_DEFAULTS`: every config field's default, in the core's order.
+pub fn config_defaults<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    for f in config::FIELDS {
+        out.set_item(f.name, py_value(py, f.default_value())?)?;
+    }
+    Ok(out)
+}
+
+/// `_core.LIMITS`: the config fields' upper bounds, and a laser's most beams.
+pub fn limits<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    for f in config::FIELDS {
+        if let Some(most) = f.bounds.most() {
+            out.set_item(f.name, py_value(py, most)?)?;
+        }
+    }
+    out.set_item("beams", MAX_BEAMS)?;
+    Ok(out)
+}
+
+/// `_core.validate_laser(...)`: raises what `Filter` would for this laser (angles rad,
+/// ranges m, offset (x m, y m, yaw rad)).
+#[pyfunction]
+pub fn validate_laser(
+    angle_min: f64,
+    angle_increment: f64,
+    count: &Bound<'_, PyAny>,
+    range_min: f64,
+    range_max: f64,
+    offset: (f64, f64, f64),
+) -> PyResult<()> {
+    let count: i128 = get(count, "laser count", "an int")?;
+    let (x, y, yaw) = offset;
+    let offset = Pose2 { x, y, theta: yaw };
+    LaserGeometry::check(
+        angle_min,
+        angle_increment,
+        count,
+        range_min,
+        range_max,
+        offset,
+    )
+    .map_err(slam_err)
 }
 
 /// The laser tuple of `Filter(...)` and `step`: angle_min rad, angle_increment rad, count,
