@@ -636,44 +636,53 @@ mod tests {
 
     #[test]
     fn validate_names_the_field_out_of_bounds() {
-        let refused = |c: SlamConfig| c.validate().unwrap_err().to_string();
-        let msg = refused(SlamConfig {
-            resolution: f64::INFINITY,
-            ..SlamConfig::default()
-        });
-        assert!(msg.contains("resolution must be finite, got inf"), "{msg}");
-        let msg = refused(SlamConfig {
-            occ_threshold: 1.5,
-            ..SlamConfig::default()
-        });
-        assert!(
-            msg.contains("occ_threshold must be in (0, 1), got 1.5"),
-            "{msg}"
-        );
-        let msg = refused(SlamConfig {
-            motion_min_std_xy: 0.0,
-            ..SlamConfig::default()
-        });
-        assert!(
-            msg.contains("motion_min_std_xy must be > 0, got 0.0"),
-            "{msg}"
-        );
-        let msg = refused(SlamConfig {
-            temporal_update: f64::NAN,
-            ..SlamConfig::default()
-        });
-        assert!(msg.contains("temporal_update must be a number"), "{msg}");
+        let d = SlamConfig::default;
+        for (c, expected) in [
+            (
+                SlamConfig {
+                    resolution: f64::INFINITY,
+                    ..d()
+                },
+                "resolution must be finite, got inf",
+            ),
+            (
+                SlamConfig {
+                    occ_threshold: 1.5,
+                    ..d()
+                },
+                "occ_threshold must be in (0, 1), got 1.5",
+            ),
+            (
+                SlamConfig {
+                    motion_min_std_xy: 0.0,
+                    ..d()
+                },
+                "motion_min_std_xy must be > 0, got 0.0",
+            ),
+            (
+                SlamConfig {
+                    temporal_update: f64::NAN,
+                    ..d()
+                },
+                "temporal_update must be a number",
+            ),
+            (
+                SlamConfig {
+                    particles: MAX_PARTICLES + 1,
+                    ..d()
+                },
+                "particles must be <= 100000",
+            ),
+        ] {
+            let msg = c.validate().unwrap_err().to_string();
+            assert!(msg.contains(expected), "{msg}");
+        }
         // Negative (and -inf) means never.
         let never = SlamConfig {
             temporal_update: f64::NEG_INFINITY,
-            ..SlamConfig::default()
+            ..d()
         };
         assert!(never.validate().is_ok());
-        let msg = refused(SlamConfig {
-            particles: MAX_PARTICLES + 1,
-            ..SlamConfig::default()
-        });
-        assert!(msg.contains("particles must be <= 100000"), "{msg}");
     }
 
     #[test]
