@@ -1,5 +1,7 @@
 //! Filter configuration. Field names follow ALGORITHM.md; the GMapping parameter each one
-//! corresponds to is given in brackets. The Python `SlamConfig` mirrors these fields.
+//! corresponds to is given in brackets. [`FIELDS`] lists every field with its bounds: the
+//! one place they are written. The bindings set fields by name through it, and the Python
+//! `SlamConfig` (which types and documents the same fields) is checked against it.
 
 use crate::error::{Shown, SlamError};
 use crate::resampling::Resampler;
@@ -242,11 +244,8 @@ pub enum Bounds {
     NotNan,
     /// Finite and > 0.
     Positive,
-    /// Finite and at least `least` (a finer resolution than [`MIN_RESOLUTION`]).
-    AtLeast {
-        /// The smallest value.
-        least: f64,
-    },
+    /// A map resolution: finite, > 0 and at least [`MIN_RESOLUTION`] metres.
+    MapResolution,
     /// Finite and >= 0.
     NonNegative,
     /// Finite, >= 0 and at most `most` (in `unit`).
@@ -320,13 +319,7 @@ pub const FIELDS: &[Field] = &[
     field!(particles, Usize, ints(1, MAX_PARTICLES as i128)),
     field!(seed, U64, ints(0, u64::MAX as i128)),
     field!(threads, Usize, ints(0, MAX_THREADS as i128)),
-    field!(
-        resolution,
-        Float,
-        Bounds::AtLeast {
-            least: MIN_RESOLUTION
-        }
-    ),
+    field!(resolution, Float, Bounds::MapResolution),
     field!(occ_threshold, Float, Bounds::OpenUnit),
     field!(max_range, Float, Bounds::NonNegative),
     field!(max_usable_range, Float, Bounds::NonNegative),
@@ -516,10 +509,11 @@ fn check_number(name: &str, bounds: Bounds, v: f64) -> Result<(), SlamError> {
     }
     match bounds {
         Bounds::Positive if v <= 0.0 => fail("> 0".into()),
-        Bounds::AtLeast { .. } if v <= 0.0 => fail("> 0".into()),
-        Bounds::AtLeast { least } if v < least => Err(SlamError::config(format!(
-            "{name} must be at least {least} m (0.1 mm), got {} m: cells that fine resolve \
-             nothing a laser measures, and the map's tile limit would be reached within metres",
+        Bounds::MapResolution if v <= 0.0 => fail("> 0".into()),
+        Bounds::MapResolution if v < MIN_RESOLUTION => Err(SlamError::config(format!(
+            "{name} must be at least {MIN_RESOLUTION} m (0.1 mm), got {} m: cells that fine \
+             resolve nothing a laser measures, and the map's tile limit would be reached within \
+             metres",
             Shown(v)
         ))),
         Bounds::NonNegative if v < 0.0 => fail(">= 0".into()),
