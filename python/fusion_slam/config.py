@@ -135,7 +135,7 @@ class SlamConfig:
     """Seconds (>= 0) between a scan's acquisition and its stamp: the odometry used for a scan
     is interpolated at ``stamp - scan_latency`` from the readings of this and earlier steps.
     ``fusion-slam run`` estimates it from the log unless told (``--scan-latency``); see
-    :func:`fusion_slam.latency.estimate_scan_latency`."""
+    :func:`fusion_slam.pipeline.latency.estimate_scan_latency`."""
     smoother_pose_std_xy: float = 0.01
     """Trajectory smoother (:meth:`FusionSlam.trajectory`): standard deviation of a processed
     pose's x and y, metres (the fused proposal's sample grid half-width)."""
