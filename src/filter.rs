@@ -1,120 +1,44 @@
-//! The Rao-Blackwellized particle filter: `rbpf`, `gmapping` and `fusion` (ALGORITHM.md).
+//! The Rao-Blackwellized particle filter: `rbpf`, `gmapping` and `fusion` (docs/ALGORITHM.md,
+//! "The three filters"). This file holds the step's orchestration only.
 //!
-//! One `step` takes a scan and an odometry pose. Scans that pass the update gate are processed:
-//! every particle draws its proposal (in parallel, each from its own random stream keyed by
+//! One `step` takes a scan and an odometry pose. Its input is checked first
+//! ([`crate::step_input`]). Scans that pass the update gate are processed: every particle draws
+//! its proposal ([`crate::proposal`]; in parallel, each from its own random stream keyed by
 //! seed, processed-scan number and particle slot, so the result does not depend on threads),
-//! the weights are normalised, the particle set may be resampled (copying map tile pointers,
-//! never grids) and finally the surviving particles write the scan into their maps.
+//! the weights are normalised, the particle set may be resampled ([`crate::resampling`],
+//! copying map tile pointers, never grids) and finally the surviving particles write the scan
+//! into their maps ([`crate::map_update`]). What the step did is in [`StepDiagnostics`].
 
 use std::time::Instant;
 
 use rayon::prelude::*;
 
-use crate::config::{Method, SlamConfig};
+use crate::config::SlamConfig;
+pub use crate::diagnostics::StepDiagnostics;
 use crate::error::SlamError;
-use crate::grid::{CellRect, OccupancyGrid, MAX_CELL_INDEX, MAX_TILES, TILE_SIDE};
+use crate::grid::OccupancyGrid;
 use crate::laser::{LaserGeometry, PreparedScan};
 use crate::latency::OdometryDelay;
-use crate::likelihood::{BeamEvaluation, BeamModel, BeamModelParams};
+use crate::likelihood::{BeamModel, BeamModelParams};
+use crate::map_update::integrate_scan;
 use crate::motion_model::OdometryMotionModel;
+pub use crate::particle::Particle;
+use crate::pool::worker_pool;
 use crate::pose::Pose2;
-use crate::proposal::{fuse_samples, SampleGrid};
-use crate::resampling::{effective_sample_size, resample, sample_variance, Resampler};
+use crate::proposal::{Proposal, ProposalOutcome, SampleGrid};
+use crate::resampling::{apply_resampling, effective_sample_size, ResamplingPolicy};
 use crate::rng::Rng;
-use crate::scan_matcher::{evaluate_robot_pose, match_scan, MatcherParams};
+use crate::scan_matcher::MatcherParams;
 use crate::smoother::{smooth, SmootherNoise};
 use crate::spread::pose_spread;
+use crate::step_input::{StepGuards, StepRecord};
 use crate::trajectory::{fill_steps, Between, ParticlePath};
-
-/// One hypothesis: a pose, a weight, its own (shared-tile) map and its path.
-#[derive(Clone)]
-pub struct Particle {
-    /// Pose at the last processed scan, map frame.
-    pub pose: Pose2,
-    /// Log weight since the last resampling (normalised so the largest is 0).
-    pub log_weight: f64,
-    /// Sum of all weight increments along the particle's ancestry; picks the best particle.
-    pub path_log_weight: f64,
-    /// The particle's own map (tiles shared with its relatives until written).
-    pub grid: OccupancyGrid,
-    /// The particle's processed poses, shared with its ancestors.
-    pub path: ParticlePath,
-}
-
-/// What happened at the last step.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct StepDiagnostics {
-    /// Whether the filter processed this scan (else the particles just followed odometry).
-    pub processed: bool,
-    /// Effective sample size `1/Σw²` of the normalised weights before any resampling (eq. 2).
-    pub n_eff: f64,
-    /// Sample variance of the resampling (eq. 3): of the one performed, or, when the filter
-    /// did not resample, of the one its resampler would have performed.
-    pub sample_variance: f64,
-    /// Whether the particle set was resampled.
-    pub resampled: bool,
-    /// Matcher score of the best particle (0 for `rbpf`, which does not match).
-    pub match_score: f64,
-    /// Fraction of the best particle's likelihood beams that matched the map.
-    pub matched_fraction: f64,
-    /// Particles whose scan match failed (score ≤ min_score).
-    pub failed_matches: usize,
-    /// Mean effective number of fused-proposal sample points (fusion only).
-    pub proposal_n_eff: f64,
-    /// Spread of the particles' positions after the step: the weighted standard deviation
-    /// along the widest axis, metres ([`crate::spread`]).
-    pub position_spread_m: f64,
-    /// Weighted standard deviation of the particles' headings after the step, radians.
-    pub heading_spread_rad: f64,
-    /// Wall time of the step, seconds.
-    pub step_time_s: f64,
-}
-
-#[derive(Clone, Copy, Debug)]
-struct StepRecord {
-    stamp: f64,
-    odom: Pose2,
-}
-
-struct ProposalOutcome {
-    pose: Pose2,
-    log_weight_increment: f64,
-    score: f64,
-    matched: usize,
-    failed: bool,
-    proposal_n_eff: f64,
-}
-
-impl ProposalOutcome {
-    /// The particle takes `pose`, weighted by the likelihood `ev` there (tempered by `gain`).
-    fn at(pose: Pose2, ev: &BeamEvaluation, gain: f64) -> Self {
-        Self {
-            pose,
-            log_weight_increment: gain * ev.log_likelihood,
-            score: ev.score,
-            matched: ev.matched,
-            failed: false,
-            proposal_n_eff: 0.0,
-        }
-    }
-}
-
-/// A rayon pool of `threads` workers (0: one per core).
-fn worker_pool(threads: usize) -> Result<rayon::ThreadPool, SlamError> {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| SlamError::config(format!("cannot start {threads} worker threads: {e}")))
-}
 
 /// The SLAM filter.
 pub struct SlamFilter {
     config: SlamConfig,
     laser: LaserGeometry,
-    model: BeamModel,
-    matcher: MatcherParams,
-    motion: OdometryMotionModel,
-    samples: SampleGrid,
+    proposal: Proposal,
     max_usable_range: f64,
     pool: rayon::ThreadPool,
     particles: Vec<Particle>,
@@ -176,6 +100,16 @@ impl SlamFilter {
             config.sample_range_theta,
             config.sample_step_theta,
         );
+        let proposal = Proposal {
+            method: config.method,
+            model,
+            matcher,
+            motion,
+            samples,
+            fused_proposal: config.fused_proposal,
+            fused_weight: config.fused_weight,
+            observation_gain: config.observation_gain,
+        };
         let pool = worker_pool(config.threads)?;
         let particles = (0..config.particles)
             .map(|_| Particle {
@@ -190,10 +124,7 @@ impl SlamFilter {
         Ok(Self {
             config,
             laser,
-            model,
-            matcher,
-            motion,
-            samples,
+            proposal,
             max_usable_range,
             pool,
             particles,
@@ -215,10 +146,7 @@ impl SlamFilter {
         Ok(Self {
             config: self.config.clone(),
             laser: self.laser.clone(),
-            model: self.model.clone(),
-            matcher: self.matcher.clone(),
-            motion: self.motion.clone(),
-            samples: self.samples.clone(),
+            proposal: self.proposal.clone(),
             max_usable_range: self.max_usable_range,
             pool: worker_pool(self.config.threads)?,
             particles: self.particles.clone(),
@@ -311,112 +239,21 @@ impl SlamFilter {
         addrs.len() * OccupancyGrid::TILE_BYTES
     }
 
-    /// Checks a step's input without changing anything.
+    /// Checks a step's input without changing anything ([`StepGuards::validate_step`]).
     pub fn validate_step(&self, ranges: &[f64], odom: &Pose2, stamp: f64) -> Result<(), SlamError> {
-        let ranges_len = ranges.len();
-        if ranges_len != self.laser.count() {
-            return Err(SlamError::input(format!(
-                "ranges has {ranges_len} values but the laser has {} beams",
-                self.laser.count()
-            )));
-        }
-        if !odom.is_finite() {
-            return Err(SlamError::input(format!(
-                "odometry must be finite, got ({}, {}, {})",
-                odom.x, odom.y, odom.theta
-            )));
-        }
-        if !stamp.is_finite() {
-            return Err(SlamError::input(format!(
-                "stamp must be finite, got {stamp}"
-            )));
-        }
-        if let Some(last) = self.steps.last() {
-            if stamp < last.stamp {
-                return Err(SlamError::input(format!(
-                    "stamps must not decrease: got {stamp} s after {} s",
-                    last.stamp
-                )));
-            }
-            if !(stamp - last.stamp).is_finite() {
-                return Err(SlamError::input(format!(
-                    "stamp {stamp} s is too far from the last one ({} s): their difference \
-                     overflows",
-                    last.stamp
-                )));
-            }
-        }
-        self.check_map_extent(ranges, odom)
+        self.guards().validate_step(ranges, odom, stamp)
     }
 
-    /// Refuses a step after which some particle's map would hold more than [`MAX_TILES`]
-    /// tiles or reach beyond the cell index range. Only an odometry jump or an absurd range
-    /// reading gets there, and either would otherwise exhaust the memory.
-    fn check_map_extent(&self, ranges: &[f64], odom: &Pose2) -> Result<(), SlamError> {
-        let laser = &self.laser;
-        let longest = ranges
-            .iter()
-            .copied()
-            .filter(|r| r.is_finite() && *r > laser.range_min && *r < laser.range_max)
-            .fold(0.0, f64::max);
-        let jump = self.steps.last().map_or(0.0, |prev| {
-            let d = prev.odom.relative(odom);
-            d.x.hypot(d.y)
-        });
-        // Tiles the grid would hold after this step with the robot at `pose`.
-        let tiles_after = |pose: Pose2, grid: &OccupancyGrid, margin: f64| {
-            let reach = longest + laser.offset.x.hypot(laser.offset.y) + margin;
-            tiles_after_scan(grid, &pose, reach).ok_or_else(|| {
-                SlamError::input(format!(
-                    "this step would put the robot at ({}, {}) m with readings up to {} m \
-                     (laser offset {} m), beyond the map's reach of ±{:.0} m from its origin \
-                     (the odometry moved {} m since the last step): {}",
-                    metres(pose.x),
-                    metres(pose.y),
-                    metres(longest),
-                    metres(laser.offset.x.hypot(laser.offset.y)),
-                    MAX_CELL_INDEX * grid.resolution(),
-                    metres(jump),
-                    if jump > 1.0 {
-                        "check the odometry for a jump"
-                    } else {
-                        "check the initial pose, the laser offset and the ranges"
-                    },
-                ))
-            })
-        };
-        let most = match self.last_processed {
-            Some((odom_then, _)) => {
-                let u = odom_then.relative(odom);
-                // The motion model's noise stays well within the motion itself.
-                let margin = 1.0 + u.x.hypot(u.y);
-                let mut most = 0;
-                for p in &self.particles {
-                    most = most.max(tiles_after(p.pose.compose(&u), &p.grid, margin)?);
-                }
-                most
-            }
-            None => tiles_after(
-                self.initial_pose.unwrap_or(*odom),
-                &self.particles[0].grid,
-                1.0,
-            )?,
-        };
-        if most > MAX_TILES {
-            let res = self.config.resolution;
-            return Err(SlamError::input(format!(
-                "this step would grow the map to {most} tiles of {side} m (resolution {res} m), \
-                 above the limit of {MAX_TILES} (about {km:.1} km × {km:.1} km at this \
-                 resolution); the odometry moved {} m since the last step and the longest range \
-                 reading is {} m: check the odometry for a jump, the ranges for bad values, and \
-                 whether the resolution is too fine for ranges this long",
-                metres(jump),
-                metres(longest),
-                side = TILE_SIDE as f64 * res,
-                km = (MAX_TILES as f64).sqrt() * TILE_SIDE as f64 * res / 1000.0,
-            )));
+    /// What the input guards check a step against.
+    fn guards(&self) -> StepGuards<'_> {
+        StepGuards {
+            laser: &self.laser,
+            resolution: self.config.resolution,
+            previous: self.steps.last(),
+            last_processed: self.last_processed,
+            initial_pose: self.initial_pose,
+            particles: &self.particles,
         }
-        Ok(())
     }
 
     /// The update gate. `travel` is the path length (metres) and the summed absolute rotation
@@ -487,7 +324,7 @@ impl SlamFilter {
             let outcomes = match self.last_processed {
                 Some((odom_then, _)) => {
                     let outcomes = self.propose_all(&scan, &odom_then.relative(&odom));
-                    self.check_proposals(&scan, &outcomes)?;
+                    self.guards().check_proposals(&scan, &outcomes)?;
                     Some(outcomes)
                 }
                 None => None,
@@ -541,138 +378,22 @@ impl SlamFilter {
         };
     }
 
-    fn propose(
-        &self,
-        particle: &Particle,
-        scan: &PreparedScan,
-        u: &Pose2,
-        rng: &mut Rng,
-    ) -> ProposalOutcome {
-        let offset = &self.laser.offset;
-        // slam_gmapping's tempering: log-likelihoods over ogain × particles.
-        let gain = 1.0 / (self.config.observation_gain * self.particles.len() as f64);
-        let predicted = self.motion.sample(&particle.pose, u, rng);
-        if self.config.method == Method::Rbpf {
-            let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &predicted);
-            return ProposalOutcome::at(predicted, &ev, gain);
-        }
-        let m = match_scan(
-            &self.model,
-            &particle.grid,
-            scan,
-            offset,
-            predicted,
-            &self.matcher,
-        );
-        if !m.converged {
-            let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &predicted);
-            return ProposalOutcome {
-                score: m.evaluation.score,
-                failed: true,
-                ..ProposalOutcome::at(predicted, &ev, gain)
-            };
-        }
-        if self.config.method == Method::Gmapping {
-            return ProposalOutcome::at(m.pose, &m.evaluation, gain);
-        }
-        // Fusion: K poses around the matched pose, τ_j = p(z|m,x_j)·p(x_j|x_{t-1},u).
-        let poses: Vec<Pose2> = self.samples.poses_around(&m.pose).collect();
-        let log_tau: Vec<f64> = poses
-            .iter()
-            .map(|x| {
-                let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, x);
-                ev.log_likelihood + self.motion.log_density(&particle.pose, u, x)
-            })
-            .collect();
-        let Some(g) = fuse_samples(&m.pose, &poses, &log_tau) else {
-            return ProposalOutcome::at(m.pose, &m.evaluation, gain);
-        };
-        let pose = if self.config.fused_proposal {
-            let reg = [1e-8, 1e-8, 1e-8];
-            g.draw(reg, rng)
-        } else {
-            m.pose
-        };
-        let log_w = if self.config.fused_weight {
-            g.log_fused_weight()
-        } else {
-            g.log_eta
-        };
-        ProposalOutcome {
-            log_weight_increment: gain * log_w,
-            proposal_n_eff: g.sample_n_eff(),
-            ..ProposalOutcome::at(pose, &m.evaluation, gain)
-        }
-    }
-
-    fn resampling_policy(&self) -> (bool, Resampler) {
-        match self.config.method {
-            Method::Rbpf => (false, Resampler::Multinomial),
-            Method::Gmapping => (true, self.config.resampler),
-            Method::Fusion if self.config.fused_resampling => (true, self.config.resampler),
-            Method::Fusion => (false, Resampler::Multinomial),
-        }
-    }
-
     /// Every particle's proposal for the motion `u` (nothing changes yet).
     fn propose_all(&self, scan: &PreparedScan, u: &Pose2) -> Vec<ProposalOutcome> {
         let seed = self.config.seed;
         let step_key = self.processed_count;
+        let offset = &self.laser.offset;
+        let n = self.particles.len();
         self.pool.install(|| {
             self.particles
                 .par_iter()
                 .enumerate()
                 .map(|(slot, p)| {
                     let mut rng = Rng::from_keys(seed, &[step_key, slot as u64, 1]);
-                    self.propose(p, scan, u, &mut rng)
+                    self.proposal.draw(p, scan, offset, u, n, &mut rng)
                 })
                 .collect()
         })
-    }
-
-    /// Refuses proposals that the map could not take or the weights could not hold: a pose
-    /// that is not finite, or whose scan would grow the particle's map past [`MAX_TILES`] or
-    /// the cell index range, or a weight increment that is not finite. The odometry is checked
-    /// before (`check_map_extent`); this catches what the settings do on top of it (a motion
-    /// noise of kilometres, a matcher or sample step of kilometres, weights that overflow).
-    fn check_proposals(
-        &self,
-        scan: &PreparedScan,
-        outcomes: &[ProposalOutcome],
-    ) -> Result<(), SlamError> {
-        let offset = self.laser.offset;
-        let reach = scan
-            .hit_points
-            .iter()
-            .chain(&scan.free_points)
-            .map(|p| p[0].hypot(p[1]))
-            .fold(0.0, f64::max)
-            + offset.x.hypot(offset.y)
-            + 1.0;
-        for (i, (p, o)) in self.particles.iter().zip(outcomes).enumerate() {
-            let tiles = tiles_after_scan(&p.grid, &o.pose, reach);
-            if tiles.is_none_or(|t| t > MAX_TILES) {
-                let moved = p.pose.relative(&o.pose);
-                return Err(SlamError::input(format!(
-                    "particle {i}'s proposal for this step is ({}, {}) m, {} m from its last \
-                     pose, which its map cannot take (at most {MAX_TILES} tiles within ±{:.0} m \
-                     of the origin): check the motion noise (alpha1-alpha4, motion_min_std_*) \
-                     and the matcher and sample step sizes",
-                    metres(o.pose.x),
-                    metres(o.pose.y),
-                    metres(moved.x.hypot(moved.y)),
-                    MAX_CELL_INDEX * p.grid.resolution(),
-                )));
-            }
-            if !o.log_weight_increment.is_finite() {
-                return Err(SlamError::input(format!(
-                    "particle {i}'s weight increment for this step is {} (not a finite number): \
-                     check likelihood_sigma, unmatched_distance and observation_gain",
-                    o.log_weight_increment
-                )));
-            }
-        }
-        Ok(())
     }
 
     fn update(&mut self, scan: &PreparedScan, outcomes: Vec<ProposalOutcome>, index: usize) {
@@ -695,20 +416,24 @@ impl SlamFilter {
         let n_eff = effective_sample_size(&weights);
         let n = self.particles.len();
         let best_before = self.best_index();
-        let (adaptive, resampler) = self.resampling_policy();
-        let resample_now = !adaptive || n_eff < self.config.resample_threshold * n as f64;
+        let c = &self.config;
+        let policy = ResamplingPolicy::of(
+            c.method,
+            c.fused_resampling,
+            c.resampler,
+            c.resample_threshold,
+        );
         let mut rng = Rng::from_keys(seed, &[step_key, u64::MAX, 2]);
-        let parents = resample(&weights, n, resampler, &mut rng);
-        let sv = sample_variance(&weights, &parents);
-        if resample_now {
-            self.apply_resampling(&parents);
+        let resampling = policy.decide(&weights, n_eff, &mut rng);
+        if resampling.due {
+            apply_resampling(&mut self.particles, &resampling.parents);
         }
         let best_outcome = &outcomes[best_before];
         self.diagnostics = StepDiagnostics {
             processed: true,
             n_eff,
-            sample_variance: sv,
-            resampled: resample_now,
+            sample_variance: resampling.sample_variance,
+            resampled: resampling.due,
             match_score: best_outcome.score,
             matched_fraction: best_outcome.matched as f64
                 / scan.likelihood_beams.len().max(1) as f64,
@@ -723,32 +448,6 @@ impl SlamFilter {
                 p.path.push(index, p.pose);
             })
         });
-    }
-
-    /// Replaces the particle set by the children of `parents` (sorted), moving each parent's
-    /// last child so that a particle that survives once keeps its tiles unshared.
-    fn apply_resampling(&mut self, parents: &[usize]) {
-        let mut remaining = vec![0usize; self.particles.len()];
-        for &p in parents {
-            remaining[p] += 1;
-        }
-        let mut old: Vec<Option<Particle>> = std::mem::take(&mut self.particles)
-            .into_iter()
-            .map(Some)
-            .collect();
-        let mut next = Vec::with_capacity(parents.len());
-        for &p in parents {
-            remaining[p] -= 1;
-            let mut child = if remaining[p] == 0 {
-                old[p].take().expect("parent used after its last child")
-            } else {
-                old[p].as_ref().expect("parent present").clone()
-            };
-            child.log_weight = 0.0;
-            next.push(child);
-        }
-        drop(old);
-        self.particles = next;
     }
 
     /// `(stamp, pose)` of every step for the best particle's path, interpolated between the
@@ -821,50 +520,10 @@ fn fitted_laser(
     Ok((fitted, max_usable_range))
 }
 
-/// Tiles `grid` would hold after a scan reaching `reach` metres around `pose`; `None` when
-/// the pose is not finite or the scan would reach beyond the cell index range.
-fn tiles_after_scan(grid: &OccupancyGrid, pose: &Pose2, reach: f64) -> Option<u64> {
-    let res = grid.resolution();
-    let corners = [
-        (pose.x - reach) / res,
-        (pose.y - reach) / res,
-        (pose.x + reach) / res,
-        (pose.y + reach) / res,
-    ];
-    if !pose.is_finite() || !corners.iter().all(|c| c.abs() <= MAX_CELL_INDEX) {
-        return None;
-    }
-    Some(grid.tiles_after_covering(CellRect {
-        min_x: corners[0].floor() as i32,
-        min_y: corners[1].floor() as i32,
-        max_x: corners[2].floor() as i32,
-        max_y: corners[3].floor() as i32,
-    }))
-}
-
-/// A length for a message: two decimals, or three significant digits when huge.
-fn metres(v: f64) -> String {
-    if v.abs() < 1e6 {
-        format!("{v:.2}")
-    } else {
-        format!("{v:.3e}")
-    }
-}
-
-/// Writes one scan into a grid with the laser at `laser_pose` (world frame).
-pub fn integrate_scan(grid: &mut OccupancyGrid, scan: &PreparedScan, laser_pose: &Pose2) {
-    let sensor = (laser_pose.x, laser_pose.y);
-    for p in &scan.free_points {
-        grid.trace_beam(sensor, laser_pose.transform_point(p[0], p[1]), false);
-    }
-    for p in &scan.hit_points {
-        grid.trace_beam(sensor, laser_pose.transform_point(p[0], p[1]), true);
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Method;
     use crate::synthetic::{laser360, Room};
 
     /// A loop through the synthetic room: true poses and odometry with a heading drift.

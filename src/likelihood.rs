@@ -184,6 +184,18 @@ impl BeamModel {
     }
 }
 
+/// Scores the scan with the robot at `robot` (the laser at `robot ⊕ laser_offset`).
+#[inline]
+pub fn evaluate_robot_pose(
+    model: &BeamModel,
+    grid: &OccupancyGrid,
+    scan: &PreparedScan,
+    laser_offset: &Pose2,
+    robot: &Pose2,
+) -> BeamEvaluation {
+    model.evaluate(grid, scan, &robot.compose(laser_offset))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -68,8 +68,9 @@ impl Pose2 {
         )
     }
 
-    /// `self ⊖ other` in the notation of ALGORITHM.md: the pose of `other` seen from `self`,
-    /// i.e. `self⁻¹ ⊕ other` (the motion from `self` to `other`, in `self`'s frame).
+    /// `self ⊖ other` in the notation of docs/ALGORITHM.md ("Notation"): the pose of `other`
+    /// seen from `self`, i.e. `self⁻¹ ⊕ other` (the motion from `self` to `other`, in `self`'s
+    /// frame).
     #[inline]
     pub fn relative(&self, other: &Pose2) -> Pose2 {
         self.inverse().compose(other)

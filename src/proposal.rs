@@ -1,6 +1,10 @@
-//! The K-sample fused proposal (ALGORITHM.md F1, eq. 5–6) and the fused weight (F2, eq. 7).
+//! Each particle's proposal draw ([`Proposal::draw`]) for the three filters, with the K-sample
+//! fused proposal (docs/ALGORITHM.md, "The three filters", F1, eq. 5–6) and the fused weight
+//! (F2, eq. 7).
 //!
-//! Around the scan-matched pose x̂ a small grid of K poses `x_j` is evaluated with
+//! `rbpf` takes the motion model's sample; `gmapping` scan-matches from it and takes the match
+//! (the sample when the match fails); `fusion` then fits a Gaussian to K poses around the match:
+//! around the scan-matched pose x̂ a small grid of K poses `x_j` is evaluated with
 //! `log τ_j = ℓ(z | m, x_j) + log p(x_j | x_{t−1}, u_t)`. Everything is kept in log space:
 //! `log η = logsumexp(log τ)`, the normalised weights `τ_j/η` give the mean μ and covariance Σ
 //! (angles as wrapped differences from x̂), and the new pose is drawn from `N(μ, Σ)`.
@@ -8,8 +12,14 @@
 
 use nalgebra::{Matrix3, Vector3};
 
+use crate::config::Method;
+use crate::laser::PreparedScan;
+use crate::likelihood::{evaluate_robot_pose, BeamEvaluation, BeamModel};
+use crate::motion_model::OdometryMotionModel;
+use crate::particle::Particle;
 use crate::pose::{wrap_angle, Pose2};
 use crate::rng::Rng;
+use crate::scan_matcher::{match_scan, MatcherParams};
 
 /// Offsets `(dx, dy, dθ)` of the K sample poses around x̂ (world axes, metres, radians).
 #[derive(Clone, Debug)]
@@ -155,6 +165,128 @@ pub fn fuse_samples(center: &Pose2, samples: &[Pose2], log_tau: &[f64]) -> Optio
         log_eta,
         log_sum_tau_sq,
     })
+}
+
+/// What one particle's proposal gives: its new pose and weight increment, and what the
+/// diagnostics report of it.
+pub struct ProposalOutcome {
+    /// The particle's new pose (map frame).
+    pub pose: Pose2,
+    /// Its log weight increment, tempered.
+    pub log_weight_increment: f64,
+    /// Matcher score of the match (of the pose taken, for `rbpf`).
+    pub score: f64,
+    /// Likelihood beams that matched the map.
+    pub matched: usize,
+    /// Whether the scan match failed (score ≤ min_score).
+    pub failed: bool,
+    /// Effective number of fused-proposal sample points (0 unless the fused Gaussian was fitted).
+    pub proposal_n_eff: f64,
+}
+
+impl ProposalOutcome {
+    /// The particle takes `pose`, weighted by the likelihood `ev` there (tempered by `gain`).
+    fn at(pose: Pose2, ev: &BeamEvaluation, gain: f64) -> Self {
+        Self {
+            pose,
+            log_weight_increment: gain * ev.log_likelihood,
+            score: ev.score,
+            matched: ev.matched,
+            failed: false,
+            proposal_n_eff: 0.0,
+        }
+    }
+}
+
+/// Everything a particle's proposal draw needs besides the particle, the scan and the motion.
+#[derive(Clone, Debug)]
+pub struct Proposal {
+    /// Which filter's proposal.
+    pub method: Method,
+    /// The beam-endpoint likelihood.
+    pub model: BeamModel,
+    /// The scan matcher's parameters.
+    pub matcher: MatcherParams,
+    /// The odometry motion model: the sample and the density `p(x | x_{t−1}, u)`.
+    pub motion: OdometryMotionModel,
+    /// The K sample offsets of the fused proposal.
+    pub samples: SampleGrid,
+    /// F1: draw the pose from the fused Gaussian (else keep the matched pose).
+    pub fused_proposal: bool,
+    /// F2: weight by `η/N_e` (else by `η`).
+    pub fused_weight: bool,
+    /// slam_gmapping's `ogain`: the log-likelihoods are divided by `ogain × particles`.
+    pub observation_gain: f64,
+}
+
+impl Proposal {
+    /// The proposal of `particle` for the odometry motion `u`, with the laser at `offset` on
+    /// the robot and `particles` particles in the filter (the tempering divides by it). Nothing
+    /// changes; the only randomness is `rng`'s (the motion sample, then the fused draw).
+    pub fn draw(
+        &self,
+        particle: &Particle,
+        scan: &PreparedScan,
+        offset: &Pose2,
+        u: &Pose2,
+        particles: usize,
+        rng: &mut Rng,
+    ) -> ProposalOutcome {
+        // slam_gmapping's tempering: log-likelihoods over ogain × particles.
+        let gain = 1.0 / (self.observation_gain * particles as f64);
+        let predicted = self.motion.sample(&particle.pose, u, rng);
+        if self.method == Method::Rbpf {
+            let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &predicted);
+            return ProposalOutcome::at(predicted, &ev, gain);
+        }
+        let m = match_scan(
+            &self.model,
+            &particle.grid,
+            scan,
+            offset,
+            predicted,
+            &self.matcher,
+        );
+        if !m.converged {
+            let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &predicted);
+            return ProposalOutcome {
+                score: m.evaluation.score,
+                failed: true,
+                ..ProposalOutcome::at(predicted, &ev, gain)
+            };
+        }
+        if self.method == Method::Gmapping {
+            return ProposalOutcome::at(m.pose, &m.evaluation, gain);
+        }
+        // Fusion: K poses around the matched pose, τ_j = p(z|m,x_j)·p(x_j|x_{t-1},u).
+        let poses: Vec<Pose2> = self.samples.poses_around(&m.pose).collect();
+        let log_tau: Vec<f64> = poses
+            .iter()
+            .map(|x| {
+                let ev = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, x);
+                ev.log_likelihood + self.motion.log_density(&particle.pose, u, x)
+            })
+            .collect();
+        let Some(g) = fuse_samples(&m.pose, &poses, &log_tau) else {
+            return ProposalOutcome::at(m.pose, &m.evaluation, gain);
+        };
+        let pose = if self.fused_proposal {
+            let reg = [1e-8, 1e-8, 1e-8];
+            g.draw(reg, rng)
+        } else {
+            m.pose
+        };
+        let log_w = if self.fused_weight {
+            g.log_fused_weight()
+        } else {
+            g.log_eta
+        };
+        ProposalOutcome {
+            log_weight_increment: gain * log_w,
+            proposal_n_eff: g.sample_n_eff(),
+            ..ProposalOutcome::at(pose, &m.evaluation, gain)
+        }
+    }
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 
 use crate::grid::OccupancyGrid;
 use crate::laser::PreparedScan;
-use crate::likelihood::{BeamEvaluation, BeamModel};
+use crate::likelihood::{evaluate_robot_pose, BeamEvaluation, BeamModel};
 use crate::pose::Pose2;
 
 /// Scan matcher parameters.
@@ -34,18 +34,6 @@ pub struct MatchResult {
     pub evaluations: u32,
     /// Whether the score exceeded `min_score`.
     pub converged: bool,
-}
-
-/// Scores the scan with the robot at `robot` (the laser at `robot ⊕ laser_offset`).
-#[inline]
-pub fn evaluate_robot_pose(
-    model: &BeamModel,
-    grid: &OccupancyGrid,
-    scan: &PreparedScan,
-    laser_offset: &Pose2,
-    robot: &Pose2,
-) -> BeamEvaluation {
-    model.evaluate(grid, scan, &robot.compose(laser_offset))
 }
 
 /// Matches `scan` against `grid` starting from the robot pose `initial`.
@@ -118,8 +106,8 @@ pub fn match_scan(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::filter::integrate_scan;
     use crate::likelihood::BeamModelParams;
+    use crate::map_update::integrate_scan;
     use crate::synthetic::{laser360, Room};
 
     const TRUTH: Pose2 = Pose2 {

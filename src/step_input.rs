@@ -1,0 +1,286 @@
+//! The guards on a step's input: the checks that refuse a step before it changes the filter.
+//!
+//! [`StepGuards::validate_step`] checks the scan, the odometry and the stamp, and that the map
+//! can take the step ([`MAX_TILES`], the cell index range); [`StepGuards::check_proposals`]
+//! checks the particles' proposals before any of them is taken. A refused step leaves the
+//! filter as it was.
+
+use crate::error::SlamError;
+use crate::grid::{CellRect, OccupancyGrid, MAX_CELL_INDEX, MAX_TILES, TILE_SIDE};
+use crate::laser::{LaserGeometry, PreparedScan};
+use crate::particle::Particle;
+use crate::pose::Pose2;
+use crate::proposal::ProposalOutcome;
+
+/// What the filter keeps of each step's input: its stamp and the odometry it used.
+#[derive(Clone, Copy, Debug)]
+pub struct StepRecord {
+    /// Stamp, seconds.
+    pub stamp: f64,
+    /// Odometry pose at the scan's acquisition time.
+    pub odom: Pose2,
+}
+
+/// The filter's state that a step is checked against.
+pub struct StepGuards<'a> {
+    /// The laser geometry of this step.
+    pub laser: &'a LaserGeometry,
+    /// The map resolution, metres.
+    pub resolution: f64,
+    /// The previous step, if any.
+    pub previous: Option<&'a StepRecord>,
+    /// Odometry pose and stamp at the last processed step.
+    pub last_processed: Option<(Pose2, f64)>,
+    /// The map-frame pose of the first step, if given.
+    pub initial_pose: Option<Pose2>,
+    /// The particles, in slot order.
+    pub particles: &'a [Particle],
+}
+
+impl StepGuards<'_> {
+    /// Checks a step's input without changing anything.
+    pub fn validate_step(&self, ranges: &[f64], odom: &Pose2, stamp: f64) -> Result<(), SlamError> {
+        let ranges_len = ranges.len();
+        if ranges_len != self.laser.count() {
+            return Err(SlamError::input(format!(
+                "ranges has {ranges_len} values but the laser has {} beams",
+                self.laser.count()
+            )));
+        }
+        if !odom.is_finite() {
+            return Err(SlamError::input(format!(
+                "odometry must be finite, got ({}, {}, {})",
+                odom.x, odom.y, odom.theta
+            )));
+        }
+        if !stamp.is_finite() {
+            return Err(SlamError::input(format!(
+                "stamp must be finite, got {stamp}"
+            )));
+        }
+        if let Some(last) = self.previous {
+            if stamp < last.stamp {
+                return Err(SlamError::input(format!(
+                    "stamps must not decrease: got {stamp} s after {} s",
+                    last.stamp
+                )));
+            }
+            if !(stamp - last.stamp).is_finite() {
+                return Err(SlamError::input(format!(
+                    "stamp {stamp} s is too far from the last one ({} s): their difference \
+                     overflows",
+                    last.stamp
+                )));
+            }
+        }
+        self.check_map_extent(ranges, odom)
+    }
+
+    /// Refuses a step after which some particle's map would hold more than [`MAX_TILES`]
+    /// tiles or reach beyond the cell index range. Only an odometry jump or an absurd range
+    /// reading gets there, and either would otherwise exhaust the memory.
+    fn check_map_extent(&self, ranges: &[f64], odom: &Pose2) -> Result<(), SlamError> {
+        let laser = self.laser;
+        let longest = ranges
+            .iter()
+            .copied()
+            .filter(|r| r.is_finite() && *r > laser.range_min && *r < laser.range_max)
+            .fold(0.0, f64::max);
+        let jump = self.previous.map_or(0.0, |prev| {
+            let d = prev.odom.relative(odom);
+            d.x.hypot(d.y)
+        });
+        // Tiles the grid would hold after this step with the robot at `pose`.
+        let tiles_after = |pose: Pose2, grid: &OccupancyGrid, margin: f64| {
+            let reach = longest + laser.offset.x.hypot(laser.offset.y) + margin;
+            tiles_after_scan(grid, &pose, reach).ok_or_else(|| {
+                SlamError::input(format!(
+                    "this step would put the robot at ({}, {}) m with readings up to {} m \
+                     (laser offset {} m), beyond the map's reach of ±{:.0} m from its origin \
+                     (the odometry moved {} m since the last step): {}",
+                    metres(pose.x),
+                    metres(pose.y),
+                    metres(longest),
+                    metres(laser.offset.x.hypot(laser.offset.y)),
+                    MAX_CELL_INDEX * grid.resolution(),
+                    metres(jump),
+                    if jump > 1.0 {
+                        "check the odometry for a jump"
+                    } else {
+                        "check the initial pose, the laser offset and the ranges"
+                    },
+                ))
+            })
+        };
+        let most = match self.last_processed {
+            Some((odom_then, _)) => {
+                let u = odom_then.relative(odom);
+                // The motion model's noise stays well within the motion itself.
+                let margin = 1.0 + u.x.hypot(u.y);
+                let mut most = 0;
+                for p in self.particles {
+                    most = most.max(tiles_after(p.pose.compose(&u), &p.grid, margin)?);
+                }
+                most
+            }
+            None => tiles_after(
+                self.initial_pose.unwrap_or(*odom),
+                &self.particles[0].grid,
+                1.0,
+            )?,
+        };
+        if most > MAX_TILES {
+            let res = self.resolution;
+            return Err(SlamError::input(format!(
+                "this step would grow the map to {most} tiles of {side} m (resolution {res} m), \
+                 above the limit of {MAX_TILES} (about {km:.1} km × {km:.1} km at this \
+                 resolution); the odometry moved {} m since the last step and the longest range \
+                 reading is {} m: check the odometry for a jump, the ranges for bad values, and \
+                 whether the resolution is too fine for ranges this long",
+                metres(jump),
+                metres(longest),
+                side = TILE_SIDE as f64 * res,
+                km = (MAX_TILES as f64).sqrt() * TILE_SIDE as f64 * res / 1000.0,
+            )));
+        }
+        Ok(())
+    }
+
+    /// Refuses proposals that the map could not take or the weights could not hold: a pose
+    /// that is not finite, or whose scan would grow the particle's map past [`MAX_TILES`] or
+    /// the cell index range, or a weight increment that is not finite. The odometry is checked
+    /// before (by [`validate_step`](Self::validate_step)); this catches what the settings do
+    /// on top of it (a motion noise of kilometres, a matcher or sample step of kilometres,
+    /// weights that overflow).
+    pub fn check_proposals(
+        &self,
+        scan: &PreparedScan,
+        outcomes: &[ProposalOutcome],
+    ) -> Result<(), SlamError> {
+        let offset = self.laser.offset;
+        let reach = scan
+            .hit_points
+            .iter()
+            .chain(&scan.free_points)
+            .map(|p| p[0].hypot(p[1]))
+            .fold(0.0, f64::max)
+            + offset.x.hypot(offset.y)
+            + 1.0;
+        for (i, (p, o)) in self.particles.iter().zip(outcomes).enumerate() {
+            let tiles = tiles_after_scan(&p.grid, &o.pose, reach);
+            if tiles.is_none_or(|t| t > MAX_TILES) {
+                let moved = p.pose.relative(&o.pose);
+                return Err(SlamError::input(format!(
+                    "particle {i}'s proposal for this step is ({}, {}) m, {} m from its last \
+                     pose, which its map cannot take (at most {MAX_TILES} tiles within ±{:.0} m \
+                     of the origin): check the motion noise (alpha1-alpha4, motion_min_std_*) \
+                     and the matcher and sample step sizes",
+                    metres(o.pose.x),
+                    metres(o.pose.y),
+                    metres(moved.x.hypot(moved.y)),
+                    MAX_CELL_INDEX * p.grid.resolution(),
+                )));
+            }
+            if !o.log_weight_increment.is_finite() {
+                return Err(SlamError::input(format!(
+                    "particle {i}'s weight increment for this step is {} (not a finite number): \
+                     check likelihood_sigma, unmatched_distance and observation_gain",
+                    o.log_weight_increment
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Tiles `grid` would hold after a scan reaching `reach` metres around `pose`; `None` when
+/// the pose is not finite or the scan would reach beyond the cell index range.
+fn tiles_after_scan(grid: &OccupancyGrid, pose: &Pose2, reach: f64) -> Option<u64> {
+    let res = grid.resolution();
+    let corners = [
+        (pose.x - reach) / res,
+        (pose.y - reach) / res,
+        (pose.x + reach) / res,
+        (pose.y + reach) / res,
+    ];
+    if !pose.is_finite() || !corners.iter().all(|c| c.abs() <= MAX_CELL_INDEX) {
+        return None;
+    }
+    Some(grid.tiles_after_covering(CellRect {
+        min_x: corners[0].floor() as i32,
+        min_y: corners[1].floor() as i32,
+        max_x: corners[2].floor() as i32,
+        max_y: corners[3].floor() as i32,
+    }))
+}
+
+/// A length for a message: two decimals, or three significant digits when huge.
+fn metres(v: f64) -> String {
+    if v.abs() < 1e6 {
+        format!("{v:.2}")
+    } else {
+        format!("{v:.3e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic::laser360;
+    use crate::trajectory::ParticlePath;
+
+    fn particle() -> Particle {
+        Particle {
+            pose: Pose2::IDENTITY,
+            log_weight: 0.0,
+            path_log_weight: 0.0,
+            grid: OccupancyGrid::new(0.05),
+            path: ParticlePath::default(),
+        }
+    }
+
+    #[test]
+    fn a_step_is_checked_against_the_laser_and_the_previous_step() {
+        let laser = laser360();
+        let particles = [particle()];
+        let previous = StepRecord {
+            stamp: 2.0,
+            odom: Pose2::IDENTITY,
+        };
+        let guards = StepGuards {
+            laser: &laser,
+            resolution: 0.05,
+            previous: Some(&previous),
+            last_processed: Some((Pose2::IDENTITY, 2.0)),
+            initial_pose: None,
+            particles: &particles,
+        };
+        let ranges = vec![3.0; laser.count()];
+        let at = Pose2::new(0.1, 0.0, 0.0);
+        assert!(guards.validate_step(&ranges, &at, 2.5).is_ok());
+        let err = |r: Result<(), SlamError>| r.unwrap_err().to_string();
+        assert!(err(guards.validate_step(&ranges[1..], &at, 2.5)).contains("beams"));
+        let nan = Pose2 { x: f64::NAN, ..at };
+        assert!(err(guards.validate_step(&ranges, &nan, 2.5)).contains("odometry"));
+        assert!(err(guards.validate_step(&ranges, &at, 1.0)).contains("decrease"));
+        let far = Pose2::new(1e12, 0.0, 0.0);
+        assert!(err(guards.validate_step(&ranges, &far, 2.5)).contains("map's reach"));
+    }
+
+    #[test]
+    fn tiles_after_a_scan_within_and_beyond_the_cell_range() {
+        let grid = OccupancyGrid::new(0.05);
+        // 2 m around the origin at 0.05 m: cells -40..40, tiles of 32 cells -2..1 in x and y.
+        assert_eq!(tiles_after_scan(&grid, &Pose2::IDENTITY, 2.0), Some(16));
+        let nan = Pose2::new(f64::NAN, 0.0, 0.0);
+        assert_eq!(tiles_after_scan(&grid, &nan, 2.0), None);
+        let beyond = Pose2::new(MAX_CELL_INDEX * 0.05, 0.0, 0.0);
+        assert_eq!(tiles_after_scan(&grid, &beyond, 2.0), None);
+    }
+
+    #[test]
+    fn lengths_in_messages() {
+        assert_eq!(metres(1.234), "1.23");
+        assert_eq!(metres(-2.5e7), "-2.500e7");
+    }
+}
