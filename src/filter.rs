@@ -14,7 +14,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 
 use crate::config::SlamConfig;
-pub use crate::diagnostics::StepDiagnostics;
+use crate::diagnostics::StepDiagnostics;
 use crate::error::SlamError;
 use crate::grid::OccupancyGrid;
 use crate::laser::{LaserGeometry, PreparedScan};
@@ -22,7 +22,7 @@ use crate::latency::OdometryDelay;
 use crate::likelihood::{BeamModel, BeamModelParams};
 use crate::map_update::integrate_scan;
 use crate::motion_model::OdometryMotionModel;
-pub use crate::particle::Particle;
+use crate::particle::Particle;
 use crate::pool::worker_pool;
 use crate::pose::Pose2;
 use crate::proposal::{Proposal, ProposalOutcome, SampleGrid};
