@@ -1,4 +1,4 @@
-//! Filter configuration. Field names follow ALGORITHM.md; the GMapping parameter each one
+//! Filter configuration. Field names follow docs/ALGORITHM.md; the GMapping parameter each one
 //! corresponds to is given in brackets. [`FIELDS`] lists every field with its bounds: the
 //! one place they are written. The bindings set fields by name through it, and the Python
 //! `SlamConfig` (which types and documents the same fields) is checked against it.
@@ -6,7 +6,7 @@
 use crate::error::{Shown, SlamError};
 use crate::resampling::Resampler;
 
-/// Which particle filter runs (ALGORITHM.md, "The three filters").
+/// Which particle filter runs (docs/ALGORITHM.md, "The three filters").
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
     /// Motion-model proposal, weight by the likelihood, resample every processed scan.
@@ -32,7 +32,7 @@ impl Method {
 /// Every parameter of the filter.
 #[derive(Clone, Debug)]
 pub struct SlamConfig {
-    /// Which filter: `rbpf`, `gmapping` or `fusion` (ALGORITHM.md).
+    /// Which filter: `rbpf`, `gmapping` or `fusion` (docs/ALGORITHM.md).
     pub method: Method,
     /// Number of particles (slam_gmapping `particles`).
     pub particles: usize,
