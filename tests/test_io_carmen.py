@@ -21,7 +21,9 @@ from fusion_slam.io.carmen import (
     read_carmen,
     write_carmen_corrected,
 )
+from fusion_slam.io.carmen import writer as carmen_writer
 from fusion_slam.io.records import LaserScanRecord
+from fusion_slam.laser import LaserSpec
 
 
 def excerpt(name: str, lines: int, tmp_path: Path) -> Path:
@@ -440,6 +442,38 @@ def test_write_corrected_rejects_mismatch(tmp_path: Path) -> None:
         write_carmen_corrected(tmp_path / "x.clf", [1.0, 2.0], np.zeros((2, 3)), [[1.0], [1, 2]])
     with pytest.raises(ValueError, match="1-D"):
         write_carmen_corrected(tmp_path / "x.clf", [1.0], np.zeros((1, 3)), [np.ones((2, 2))])
+
+
+def test_line_writers_take_precision_and_no_return_as_parameters() -> None:
+    ranges = np.array([1.23456, np.inf, 70.0, np.nan])
+    pose = (1.0, -2.0, 0.5)
+    line = carmen_writer.flaser_line(ranges, pose, pose, 10.25, "h", logger_stamp=0.25)
+    assert line == (
+        "FLASER 4 1.235 0.000 70.000 0.000 1.000000 -2.000000 0.500000 "
+        "1.000000 -2.000000 0.500000 10.250000 h 0.250000"
+    )
+    line = carmen_writer.flaser_line(
+        ranges, pose, pose, 1.0, "h", pose_decimals=2, range_decimals=4, no_return=50.0, cap=50.0
+    )
+    assert line.split()[2:6] == ["1.2346", "50.0000", "50.0000", "50.0000"]
+    assert line.split()[6:9] == ["1.00", "-2.00", "0.50"]
+    assert carmen_writer.odom_line(pose, 0.1, -0.2, 3.0, "h", pose_decimals=3) == (
+        "ODOM 1.000 -2.000 0.500 0.100000 -0.200000 0.000000 3.000000 h 3.000000"
+    )
+    truth = (1.5, -2.5, 0.25)
+    assert carmen_writer.truepos_line(truth, pose, 3.0, "h").split()[1:7] == [
+        "1.500000", "-2.500000", "0.250000", "1.000000", "-2.000000", "0.500000"
+    ]  # fmt: skip
+    # ROBOTLASER1: its own geometry, no return = max_range, laser pose = robot pose ⊕ offset.
+    laser = LaserSpec(0.0, math.pi / 2, 3, 0.1, 3.5, offset=(0.2, 0.0, math.pi))
+    tokens = carmen_writer.robotlaser1_line(
+        laser, np.array([1.0, np.inf, 9.0]), (1.0, 2.0, math.pi / 2), 0.3, 0.0, 4.0, "h"
+    ).split()
+    assert tokens[:3] == ["ROBOTLASER1", "99", "0"]
+    assert tokens[3:8] == [f"{math.pi:.17g}", f"{math.pi / 2:.17g}", "3.5", "0", "0"]
+    assert tokens[8:13] == ["3", "1.000", "3.500", "3.500", "0"]
+    assert [float(v) for v in tokens[13:16]] == pytest.approx([1.0, 2.2, -math.pi / 2])
+    assert tokens[16:19] == ["1.000000", "2.000000", "1.570796"]
 
 
 def odom_line(pose: tuple[float, float, float], stamp: float) -> str:

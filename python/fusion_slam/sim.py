@@ -25,14 +25,30 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from fusion_slam import _core
-from fusion_slam.geometry import wrap_angle
 from fusion_slam.grid import OccupancyGrid
-from fusion_slam.io.carmen.flaser import is_flaser_fan
+from fusion_slam.io.carmen.flaser import FLASER_RANGE_MAX, is_flaser_fan
+from fusion_slam.io.carmen.writer import (
+    FLASER_FIELDS,
+    ODOM_FIELDS,
+    ROBOTLASER1_FIELDS,
+    TRUEPOS_FIELDS,
+    flaser_line,
+    odom_line,
+    robotlaser1_line,
+    truepos_line,
+    write_carmen_lines,
+)
 from fusion_slam.laser import LaserSpec
 
 __all__ = ["Frame", "Simulator"]
 
 Pose = tuple[float, float, float]
+
+_HOSTNAME = "sim2d"
+"""The hostname of the CARMEN logs :meth:`Simulator.write_carmen` writes."""
+_POSE_DECIMALS = 9
+_RANGE_DECIMALS = 4
+"""Their decimals of poses and ranges: a simulated log keeps more than CARMEN's ``%f``."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -334,60 +350,58 @@ class Simulator:
         use_flaser = laser_message == "flaser" or (
             laser_message == "auto" and _is_flaser_geometry(laser)
         )
-        path = Path(path)
         lines = [
             f"# CARMEN log written by fusion_slam.sim: world {self.world}, seed {self.seed}",
             "# units: metres, radians, seconds (simulated time)",
-            "# ODOM x y theta tv rv accel ipc_timestamp ipc_hostname logger_timestamp",
-            "# TRUEPOS true_x true_y true_theta odom_x odom_y odom_theta ipc_timestamp "
-            "ipc_hostname logger_timestamp",
+            f"# {ODOM_FIELDS}",
+            f"# {TRUEPOS_FIELDS}",
         ]
         if use_flaser:
-            no_return = max(laser.range_max, 50.0)
-            lines.append(
-                "# FLASER num_readings [range_readings] x y theta odom_x odom_y odom_theta "
-                f"ipc_timestamp ipc_hostname logger_timestamp; no return = {no_return:g} m"
-            )
+            no_return = max(laser.range_max, FLASER_RANGE_MAX)
+            lines.append(f"# {FLASER_FIELDS}; no return = {no_return:g} m")
         else:
-            no_return = laser.range_max
-            lines.append(
-                "# ROBOTLASER1 laser_type start_angle fov angular_resolution max_range accuracy "
-                "remission_mode num_readings [range_readings] num_remissions laser_x laser_y "
-                "laser_theta robot_x robot_y robot_theta tv rv forward_safety_dist "
-                "side_safty_dist turn_axis ipc_timestamp ipc_hostname logger_timestamp; "
-                f"no return = max_range = {no_return:g} m"
-            )
-        ox, oy, oyaw = laser.offset
+            lines.append(f"# {ROBOTLASER1_FIELDS}; no return = max_range = {laser.range_max:g} m")
         for frame in frames:
             if frame.ranges.shape != (laser.count,):
                 raise ValueError(
                     f"frame {frame.index} has {frame.ranges.shape} ranges, the laser {laser.count}"
                 )
-            t = f"{frame.stamp:.6f} sim2d {frame.stamp:.6f}"
-            x, y, th = frame.odom
-            tx, ty, tth = frame.truth
             tv, rv = frame.command
-            odom = f"{x:.9f} {y:.9f} {th:.9f}"
-            ranges = np.where(np.isfinite(frame.ranges), frame.ranges, no_return)
-            ranges = np.minimum(ranges, no_return)
-            range_text = " ".join(f"{r:.4f}" for r in ranges)
-            lines.append(f"ODOM {odom} {tv:.6f} {rv:.6f} 0.000000 {t}")
-            lines.append(f"TRUEPOS {tx:.9f} {ty:.9f} {tth:.9f} {odom} {t}")
-            if use_flaser:
-                lines.append(f"FLASER {laser.count} {range_text} {odom} {odom} {t}")
-            else:
-                c, s = math.cos(th), math.sin(th)
-                lx, ly = x + c * ox - s * oy, y + s * ox + c * oy
-                lth = wrap_angle(th + oyaw)
-                fov = laser.angle_increment * (laser.count - 1)
-                lines.append(
-                    f"ROBOTLASER1 99 {laser.angle_min:.17g} {fov:.17g} "
-                    f"{laser.angle_increment:.17g} {laser.range_max:g} {self.range_noise:g} 0 "
-                    f"{laser.count} {range_text} 0 {lx:.9f} {ly:.9f} {lth:.9f} {odom} "
-                    f"{tv:.6f} {rv:.6f} 0 0 0 {t}"
+            lines.append(
+                odom_line(frame.odom, tv, rv, frame.stamp, _HOSTNAME, pose_decimals=_POSE_DECIMALS)
+            )
+            lines.append(
+                truepos_line(
+                    frame.truth, frame.odom, frame.stamp, _HOSTNAME, pose_decimals=_POSE_DECIMALS
                 )
-        path.write_text("\n".join(lines) + "\n", encoding="utf-8")
-        return path
+            )
+            if use_flaser:
+                line = flaser_line(
+                    frame.ranges,
+                    frame.odom,
+                    frame.odom,
+                    frame.stamp,
+                    _HOSTNAME,
+                    range_decimals=_RANGE_DECIMALS,
+                    no_return=no_return,
+                    cap=no_return,
+                    pose_decimals=_POSE_DECIMALS,
+                )
+            else:
+                line = robotlaser1_line(
+                    laser,
+                    frame.ranges,
+                    frame.odom,
+                    tv,
+                    rv,
+                    frame.stamp,
+                    _HOSTNAME,
+                    accuracy=self.range_noise,
+                    range_decimals=_RANGE_DECIMALS,
+                    pose_decimals=_POSE_DECIMALS,
+                )
+            lines.append(line)
+        return write_carmen_lines(path, lines)
 
 
 def _is_flaser_geometry(laser: LaserSpec) -> bool:
