@@ -17,10 +17,25 @@ STUB = Path(fusion_slam.__file__).with_name("_core.pyi")
 PACKAGE_ROOT = Path(fusion_slam.__file__).resolve().parents[1]
 
 
+def _stub_typed_dict(name: str) -> list[str]:
+    """The keys of a TypedDict in the stub, in order."""
+    tree = ast.parse(STUB.read_text())
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef) and node.name == name:
+            return [
+                f.target.id
+                for f in node.body
+                if isinstance(f, ast.AnnAssign) and isinstance(f.target, ast.Name)
+            ]
+    raise AssertionError(f"{name} is not in the stub")
+
+
 def _stub_names():
     tree = ast.parse(STUB.read_text())
     out: dict[str, set[str]] = {}
     for node in tree.body:
+        if isinstance(node, ast.ClassDef) and node.name.startswith("_"):
+            continue  # a stub-only type (a TypedDict), not a name of the module
         if isinstance(node, ast.ClassDef):
             out[node.name] = {
                 f.name
@@ -163,3 +178,20 @@ def test_stubtest_finds_no_difference():
         text=True,
     )
     assert done.returncode == 0, done.stdout + done.stderr
+
+
+def test_diagnostics_follow_the_cores_list():
+    # The core lists the step diagnostics once (src/diagnostics.rs); the stub's TypedDict, the
+    # Python dataclass and the dict a step returns must all have exactly those keys, in order.
+    import dataclasses
+
+    from fusion_slam import Diagnostics, FusionSlam, LaserSpec, SlamConfig
+
+    core = list(_core.DIAGNOSTICS_FIELDS)
+    assert core[:2] == ["processed", "n_eff"] and core[-1] == "best_particle"
+    assert _stub_typed_dict("_StepDiagnostics") == core
+    assert [f.name for f in dataclasses.fields(Diagnostics)] == core
+    laser = LaserSpec(angle_min=-1.5, angle_increment=0.1, count=31, range_min=0.1, range_max=8.0)
+    slam = FusionSlam(SlamConfig(particles=2), laser)
+    slam.step([3.0] * 31, (0.0, 0.0, 0.0), 0.0)
+    assert list(slam._core.diagnostics()) == core

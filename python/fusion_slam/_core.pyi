@@ -1,6 +1,6 @@
 """Type stub of the compiled module ``fusion_slam._core`` (Rust, pyo3)."""
 
-from typing import Any, final
+from typing import Any, TypedDict, final
 
 import numpy as np
 import numpy.typing as npt
@@ -9,6 +9,7 @@ __all__ = [
     "__version__",
     "LIMITS",
     "CONFIG_DEFAULTS",
+    "DIAGNOSTICS_FIELDS",
     "validate_config",
     "validate_laser",
     "Filter",
@@ -21,6 +22,26 @@ LIMITS: dict[str, int | float]
 seed, threads, kernel_size, beam_skip, iterations, scan_latency in s), and a laser's beams."""
 CONFIG_DEFAULTS: dict[str, bool | int | float | str]
 """Every config field's default, in the core's order (the fields of ``SlamConfig``)."""
+DIAGNOSTICS_FIELDS: list[str]
+"""The keys of ``Filter.diagnostics()`` in order: the core's list (src/diagnostics.rs,
+``StepDiagnostics::FIELD_NAMES``), then ``best_particle``."""
+
+class _StepDiagnostics(TypedDict):
+    """``Filter.diagnostics()``: the last step's figures (checked against
+    ``DIAGNOSTICS_FIELDS`` by tests/test_stub.py). A name of the stub only."""
+
+    processed: bool
+    n_eff: float
+    sample_variance: float
+    resampled: bool
+    match_score: float
+    matched_fraction: float
+    failed_matches: int
+    proposal_n_eff: float
+    position_spread_m: float
+    heading_spread_rad: float
+    step_time_s: float
+    best_particle: int
 
 def validate_config(config: dict[str, Any]) -> None:
     """Raises what ``Filter(config, ...)`` would for the config (dict of SlamConfig fields):
@@ -76,7 +97,7 @@ class Filter:
         """(ROS values (h, w), probabilities (h, w), resolution m, origin_x m, origin_y m)."""
     def particles(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
         """(poses (n, 3), normalised weights (n,))."""
-    def diagnostics(self) -> dict[str, Any]: ...
+    def diagnostics(self) -> _StepDiagnostics: ...
     def current_pose(self) -> tuple[float, float, float] | None:
         """The best particle's pose now (x m, y m, theta rad); None before the first step."""
     def map_memory_bytes(self) -> int: ...

@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyInt};
 
 use fusion_slam::config::{self, ConfigValue, FieldKind, SlamConfig};
+use fusion_slam::diagnostics::{DiagnosticValue, StepDiagnostics};
 use fusion_slam::filter::SlamFilter;
 use fusion_slam::laser::{LaserGeometry, MAX_BEAMS};
 use fusion_slam::pose::Pose2;
@@ -113,6 +114,14 @@ pub fn validate_laser(
         offset,
     )
     .map_err(slam_err)
+}
+
+/// The keys of `Filter.diagnostics()`, in order: the core's [`StepDiagnostics::FIELD_NAMES`],
+/// then `best_particle`.
+pub fn diagnostics_fields() -> Vec<&'static str> {
+    let mut names = StepDiagnostics::FIELD_NAMES.to_vec();
+    names.push("best_particle");
+    names
 }
 
 /// The laser tuple of `Filter(...)` and `step`: angle_min rad, angle_increment rad, count,
@@ -330,19 +339,14 @@ impl PyFilter {
 
     /// Diagnostics of the last step as a dict.
     fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = self.inner.diagnostics();
         let out = PyDict::new(py);
-        out.set_item("processed", d.processed)?;
-        out.set_item("n_eff", d.n_eff)?;
-        out.set_item("sample_variance", d.sample_variance)?;
-        out.set_item("resampled", d.resampled)?;
-        out.set_item("match_score", d.match_score)?;
-        out.set_item("matched_fraction", d.matched_fraction)?;
-        out.set_item("failed_matches", d.failed_matches)?;
-        out.set_item("proposal_n_eff", d.proposal_n_eff)?;
-        out.set_item("position_spread_m", d.position_spread_m)?;
-        out.set_item("heading_spread_rad", d.heading_spread_rad)?;
-        out.set_item("step_time_s", d.step_time_s)?;
+        for (name, value) in self.inner.diagnostics().fields() {
+            match value {
+                DiagnosticValue::Flag(b) => out.set_item(name, b)?,
+                DiagnosticValue::Count(n) => out.set_item(name, n)?,
+                DiagnosticValue::Real(x) => out.set_item(name, x)?,
+            }
+        }
         out.set_item("best_particle", self.inner.best_index())?;
         Ok(out)
     }

@@ -14,6 +14,7 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("LIMITS", filter::limits(m.py())?)?;
     m.add("CONFIG_DEFAULTS", filter::config_defaults(m.py())?)?;
+    m.add("DIAGNOSTICS_FIELDS", filter::diagnostics_fields())?;
     m.add_function(wrap_pyfunction!(filter::validate_config, m)?)?;
     m.add_function(wrap_pyfunction!(filter::validate_laser, m)?)?;
     m.add_class::<filter::PyFilter>()?;
