@@ -1,7 +1,7 @@
 //! Time per processed scan of the three filters: 180 beams over 180° (like the intel and aces
 //! logs), 30 particles, in a synthetic 20 m × 12 m office of walls and boxes.
 //!
-//! `cargo bench --features synthetic --bench filter_step` (the office comes from the crate's
+//! `cargo bench -p fusion_slam_benches --bench filter_step` (the office comes from the core's
 //! `synthetic` feature); set `FUSION_SLAM_THREADS` to fix the thread count.
 
 use std::f64::consts::PI;

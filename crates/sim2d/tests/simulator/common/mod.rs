@@ -1,7 +1,5 @@
 //! Helpers shared by the integration tests (an independent reading of the world files).
 
-#![allow(dead_code)]
-
 use sim2d::{Pcg32, Pose2, World};
 
 /// Surfaces of a world file read straight from its JSON, independent of `sim2d::World`.

@@ -1,7 +1,7 @@
 //! Simulated LDS-01 scans per second: one scan on one thread, and batches of scans on all
 //! threads (rayon), at poses along each world's exploration route.
 //!
-//! `cargo bench -p sim2d --bench raycast`
+//! `cargo bench -p fusion_slam_benches --bench raycast`
 
 use std::hint::black_box;
 use std::sync::Arc;

@@ -1,8 +1,6 @@
 //! Noise-free ranges equal an independent analytic ray–segment / ray–circle intersection.
 
-mod common;
-
-use common::{random_free_pose, AnalyticWorld};
+use crate::common::{random_free_pose, AnalyticWorld};
 use sim2d::{worlds, LidarSpec, Pcg32, World};
 
 fn check_world(name: &str, lidar: &LidarSpec, poses: usize) {

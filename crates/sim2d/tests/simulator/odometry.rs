@@ -1,10 +1,8 @@
 //! Odometry drift follows the configured noise model, and is zero with noise off.
 
-mod common;
-
 use std::sync::Arc;
 
-use common::open_field;
+use crate::common::open_field;
 use sim2d::{OdometryNoise, Route, SimConfig, Simulator, World};
 
 fn heading_errors(noise: OdometryNoise, distance: f64, seeds: u64) -> Vec<f64> {

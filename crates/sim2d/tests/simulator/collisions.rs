@@ -1,10 +1,8 @@
 //! The robot never ends inside an obstacle, even when driven straight into walls.
 
-mod common;
-
 use std::sync::Arc;
 
-use common::random_free_pose;
+use crate::common::random_free_pose;
 use sim2d::{Pcg32, SimConfig, Simulator, World};
 
 #[test]
