@@ -129,6 +129,19 @@ pub struct SlamConfig {
     pub smoother_odom_std_xy: f64,
     /// ... odometry's heading error, radians per √(metre of motion).
     pub smoother_odom_std_theta: f64,
+
+    /// Loop closure: a pose-graph back end that matches each scan against older parts of
+    /// the map and corrects the trajectory and map when a loop is found
+    /// ([`crate::loop_closure`]). Off, the filter is the source paper's exactly.
+    pub loop_closure: bool,
+    /// Loop closure: a candidate lies at least this far back along the path, metres.
+    pub loop_min_travel: f64,
+    /// Loop closure: the search radius around a candidate at most, metres (it grows with
+    /// the path driven since the candidate up to this).
+    pub loop_search_radius: f64,
+    /// Loop closure: a match is a candidate only above this score (the mean hit
+    /// likelihood of its points, 0–1).
+    pub loop_min_score: f64,
 }
 
 impl Default for SlamConfig {
@@ -178,9 +191,17 @@ impl Default for SlamConfig {
             smoother_pose_std_theta: 0.005,
             smoother_odom_std_xy: 0.01,
             smoother_odom_std_theta: 0.0175,
+            loop_closure: true,
+            loop_min_travel: 10.0,
+            loop_search_radius: 4.0,
+            loop_min_score: 0.6,
         }
     }
 }
+
+/// The widest loop-closure search radius, metres: the exhaustive search's cost grows with
+/// its square.
+pub const MAX_LOOP_SEARCH_RADIUS_M: f64 = 10.0;
 
 /// The most particles a filter may have.
 pub const MAX_PARTICLES: usize = 100_000;
@@ -366,6 +387,17 @@ pub const FIELDS: &[Field] = &[
     field!(smoother_pose_std_theta, Float, Bounds::Positive),
     field!(smoother_odom_std_xy, Float, Bounds::Positive),
     field!(smoother_odom_std_theta, Float, Bounds::Positive),
+    field!(loop_closure, Bool, Bounds::AnyBool),
+    field!(loop_min_travel, Float, Bounds::NonNegative),
+    field!(
+        loop_search_radius,
+        Float,
+        Bounds::NonNegativeAtMost {
+            most: MAX_LOOP_SEARCH_RADIUS_M,
+            unit: "m"
+        }
+    ),
+    field!(loop_min_score, Float, Bounds::OpenUnit),
 ];
 
 /// The field named `name`.

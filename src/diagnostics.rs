@@ -31,17 +31,21 @@ pub struct StepDiagnostics {
     pub heading_spread_rad: f64,
     /// Wall time of the step, seconds.
     pub step_time_s: f64,
+    /// Loop closures accepted at this step ([`crate::loop_closure`]; 0 when it is off).
+    pub loop_closures: usize,
+    /// Loop-closure candidates rejected at this step.
+    pub loop_rejections: usize,
 }
 
 /// Number of fields of [`StepDiagnostics`].
-pub const FIELD_COUNT: usize = 11;
+pub const FIELD_COUNT: usize = 13;
 
 /// One field's value, by kind.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum DiagnosticValue {
     /// A yes/no field (`processed`, `resampled`).
     Flag(bool),
-    /// A number of particles (`failed_matches`).
+    /// A count (`failed_matches`, `loop_closures`, `loop_rejections`).
     Count(usize),
     /// A real number (every other field).
     Real(f64),
@@ -61,6 +65,8 @@ impl StepDiagnostics {
         "position_spread_m",
         "heading_spread_rad",
         "step_time_s",
+        "loop_closures",
+        "loop_rejections",
     ];
 
     /// The field values, in the order of [`FIELD_NAMES`](Self::FIELD_NAMES).
@@ -79,6 +85,8 @@ impl StepDiagnostics {
             position_spread_m,
             heading_spread_rad,
             step_time_s,
+            loop_closures,
+            loop_rejections,
         } = *self;
         [
             Flag(processed),
@@ -92,6 +100,8 @@ impl StepDiagnostics {
             Real(position_spread_m),
             Real(heading_spread_rad),
             Real(step_time_s),
+            Count(loop_closures),
+            Count(loop_rejections),
         ]
     }
 
@@ -119,6 +129,8 @@ mod tests {
             position_spread_m: 5.5,
             heading_spread_rad: 6.5,
             step_time_s: 8.5,
+            loop_closures: 9,
+            loop_rejections: 10,
         };
         // The derived Debug prints every field as `name: value` in declaration order.
         let debug = format!("{d:?}");

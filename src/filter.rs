@@ -7,7 +7,10 @@
 //! seed, processed-scan number and particle slot, so the result does not depend on threads),
 //! the weights are normalised, the particle set may be resampled ([`crate::resampling`],
 //! copying map tile pointers, never grids) and finally the surviving particles write the scan
-//! into their maps ([`crate::map_update`]). What the step did is in [`StepDiagnostics`].
+//! into their maps ([`crate::map_update`]). With `loop_closure` on, the back end
+//! ([`crate::loop_closure`]) then looks for a loop; when it corrects the trajectory, the map
+//! is rebuilt from the optimised poses and every particle is re-seeded on it. What the step
+//! did is in [`StepDiagnostics`].
 
 use std::time::Instant;
 
@@ -20,6 +23,7 @@ use crate::grid::OccupancyGrid;
 use crate::laser::{LaserGeometry, PreparedScan};
 use crate::latency::OdometryDelay;
 use crate::likelihood::{BeamModel, BeamModelParams};
+use crate::loop_closure::{Closure, LoopCloser, LoopClosureParams, Node};
 use crate::map_update::integrate_scan;
 use crate::motion_model::OdometryMotionModel;
 use crate::particle::Particle;
@@ -52,6 +56,8 @@ pub struct SlamFilter {
     /// The odometry at each scan's acquisition time (`config.scan_latency`).
     delay: OdometryDelay,
     diagnostics: StepDiagnostics,
+    /// The loop-closure back end (`config.loop_closure`).
+    loop_closer: Option<LoopCloser>,
 }
 
 impl SlamFilter {
@@ -121,6 +127,13 @@ impl SlamFilter {
             })
             .collect();
         let delay = OdometryDelay::new(config.scan_latency);
+        let loop_closer = config.loop_closure.then(|| {
+            LoopCloser::new(
+                LoopClosureParams::of(&config),
+                proposal.model.clone(),
+                proposal.matcher.clone(),
+            )
+        });
         Ok(Self {
             config,
             laser,
@@ -135,6 +148,7 @@ impl SlamFilter {
             travel_since_update: (0.0, 0.0),
             delay,
             diagnostics: StepDiagnostics::default(),
+            loop_closer,
         })
     }
 
@@ -157,6 +171,7 @@ impl SlamFilter {
             travel_since_update: self.travel_since_update,
             delay: self.delay.clone(),
             diagnostics: self.diagnostics,
+            loop_closer: self.loop_closer.clone(),
         })
     }
 
@@ -343,6 +358,7 @@ impl SlamFilter {
             }
             self.last_processed = Some((odom, stamp));
             self.processed_count += 1;
+            self.close_loops(scan, index, stamp);
         }
         let weights = self.weights();
         if !process {
@@ -376,6 +392,58 @@ impl SlamFilter {
             n_eff: self.particles.len() as f64,
             ..StepDiagnostics::default()
         };
+    }
+
+    /// Hands the processed scan to the loop closer; applies the correction it returns.
+    fn close_loops(&mut self, scan: PreparedScan, index: usize, stamp: f64) {
+        let Some(mut closer) = self.loop_closer.take() else {
+            return;
+        };
+        let best = self.best_index();
+        let node = Node {
+            step: index,
+            stamp,
+            scan,
+            laser_offset: self.laser.offset,
+            travel_m: 0.0,
+        };
+        closer.add_node(node, &self.particles[best].pose);
+        let mut recent: Vec<Pose2> = self.particles[best]
+            .path
+            .iter()
+            .take(closer.recent_len())
+            .map(|(_, pose)| pose)
+            .collect();
+        recent.reverse();
+        if let Some(poses) = closer.after_step(&recent) {
+            let grid = closer.map_at(&poses);
+            let mut path = ParticlePath::default();
+            for (step, pose) in closer.node_steps().zip(&poses) {
+                path.push(step, *pose);
+            }
+            let now = poses[poses.len() - 1];
+            for p in &mut self.particles {
+                p.pose = now;
+                p.grid = grid.clone();
+                p.path = path.clone();
+                p.log_weight = 0.0;
+                p.path_log_weight = 0.0;
+            }
+        }
+        let counts = closer.step_counts();
+        self.diagnostics.loop_closures = counts.accepted;
+        self.diagnostics.loop_rejections = counts.rejected;
+        self.loop_closer = Some(closer);
+    }
+
+    /// The loop closures accepted so far, oldest first (none without `loop_closure`).
+    pub fn loop_closures(&self) -> &[Closure] {
+        self.loop_closer.as_ref().map_or(&[], |c| c.closures())
+    }
+
+    /// Loop-closure candidates rejected so far.
+    pub fn loop_rejections(&self) -> usize {
+        self.loop_closer.as_ref().map_or(0, |c| c.rejected_count())
     }
 
     /// Every particle's proposal for the motion `u` (nothing changes yet).
@@ -577,6 +645,63 @@ mod tests {
             f.step(&room.scan(&laser, t), *o, i as f64 * 0.2).unwrap();
         }
         (f.trajectory(), truth)
+    }
+
+    /// Two laps and a half of the synthetic loop with loop closure on or off: the filter and
+    /// the true poses.
+    fn run_loops(threads: usize, loop_closure: bool) -> (SlamFilter, Vec<Pose2>) {
+        let room = Room::new();
+        let laser = laser360();
+        let config = SlamConfig {
+            method: Method::Fusion,
+            particles: 8,
+            seed: 7,
+            threads,
+            linear_update: 0.3,
+            angular_update: 0.3,
+            loop_closure,
+            loop_min_travel: 6.0,
+            ..SlamConfig::default()
+        };
+        let (truth, odom) = drive(250);
+        let mut f = SlamFilter::new(config, laser.clone(), Some(truth[0])).unwrap();
+        for (i, (t, o)) in truth.iter().zip(&odom).enumerate() {
+            f.step(&room.scan(&laser, t), *o, i as f64 * 0.2).unwrap();
+        }
+        (f, truth)
+    }
+
+    #[test]
+    fn loop_closures_are_true_and_the_same_on_one_and_two_threads() {
+        let (one, truth) = run_loops(1, true);
+        let (two, _) = run_loops(2, true);
+        assert_eq!(one.trajectory(), two.trajectory());
+        assert_eq!(one.loop_closures(), two.loop_closures());
+        assert!(!one.loop_closures().is_empty(), "the loop is driven twice");
+        for c in one.loop_closures() {
+            let true_relative = truth[c.from_step].relative(&truth[c.to_step]);
+            let off = true_relative.relative(&c.relative);
+            assert!(
+                off.x.hypot(off.y) < 0.1 && off.theta.abs() < 0.03,
+                "closure {c:?} is {off:?} from the truth"
+            );
+        }
+        // The optimised trajectory is at least as good as the paper's filter's.
+        let mean_error = |f: &SlamFilter| {
+            let traj = f.trajectory();
+            traj.iter()
+                .zip(&truth)
+                .map(|((_, p), t)| p.distance(t))
+                .sum::<f64>()
+                / traj.len() as f64
+        };
+        let (paper, _) = run_loops(2, false);
+        assert!(paper.loop_closures().is_empty() && paper.loop_rejections() == 0);
+        let (with, without) = (mean_error(&one), mean_error(&paper));
+        assert!(
+            with < 0.08 && with <= 1.2 * without,
+            "{with} m with, {without} m without"
+        );
     }
 
     #[test]

@@ -18,6 +18,9 @@
 //!   scans), [`pose`] (planar poses, the one angle wrap), [`latency`] (odometry at the scan's
 //!   acquisition time), [`rng`] (keyed random streams), [`config`] (the configuration) and
 //!   [`error`].
+//! - Loop closure (beyond the paper; `loop_closure` in the config): [`loop_closure`] (the
+//!   pose graph and its optimisation, the correlative loop matcher, submaps, the loop
+//!   closer that detects, checks and applies closures).
 //! - Output: [`trajectory`] (shared particle paths, the unprocessed steps filled in),
 //!   [`smoother`] (the output trajectory's least-squares smoothing) and [`spread`] (how far
 //!   apart the particles are).
@@ -34,6 +37,7 @@ pub mod grid;
 pub mod laser;
 pub mod latency;
 pub mod likelihood;
+pub mod loop_closure;
 pub mod map_update;
 pub mod motion_model;
 pub mod particle;

@@ -6,13 +6,14 @@ from fusion_slam.config import SlamConfig
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
 from fusion_slam.sim import Simulator
-from fusion_slam.slam import Diagnostics, FusionSlam, ParticleSet, Pose
+from fusion_slam.slam import Diagnostics, FusionSlam, LoopClosure, ParticleSet, Pose
 
 __all__ = [
     "__version__",
     "Diagnostics",
     "FusionSlam",
     "LaserSpec",
+    "LoopClosure",
     "OccupancyGrid",
     "ParticleSet",
     "Pose",

@@ -41,6 +41,8 @@ class _StepDiagnostics(TypedDict):
     position_spread_m: float
     heading_spread_rad: float
     step_time_s: float
+    loop_closures: int
+    loop_rejections: int
     best_particle: int
 
 def validate_config(config: dict[str, Any]) -> None:
@@ -100,6 +102,12 @@ class Filter:
     def diagnostics(self) -> _StepDiagnostics: ...
     def current_pose(self) -> tuple[float, float, float] | None:
         """The best particle's pose now (x m, y m, theta rad); None before the first step."""
+    def loop_closures(
+        self,
+    ) -> list[tuple[int, int, float, float, tuple[float, float, float], float]]:
+        """(from_step, to_step, from_stamp s, to_stamp s, (x m, y m, theta rad) of the newer
+        pose seen from the older, score) of every accepted loop closure."""
+    def loop_rejections(self) -> int: ...
     def map_memory_bytes(self) -> int: ...
     @property
     def step_count(self) -> int: ...

@@ -147,6 +147,19 @@ class SlamConfig:
     smoother_odom_std_theta: float = 0.0175
     """Trajectory smoother: odometry's heading error, radians per √(metre of motion)."""
 
+    loop_closure: bool = True
+    """Loop closure (beyond the paper): a pose-graph back end matches scans against older
+    parts of the map and, when it finds a loop, optimises the trajectory and rebuilds the map
+    from it (docs/LOOP_CLOSURE.md). ``False`` is the paper's filter exactly."""
+    loop_min_travel: float = 10.0
+    """Loop closure: a candidate lies at least this far back along the path, metres."""
+    loop_search_radius: float = 4.0
+    """Loop closure: the widest search radius around a candidate, metres (the radius grows
+    with the path driven since the candidate, up to this; at most 10)."""
+    loop_min_score: float = 0.6
+    """Loop closure: a match counts only above this score, the mean hit likelihood of the
+    scan's points in the submap (0–1)."""
+
     def __post_init__(self) -> None:
         # Python's part is the types: numpy scalars become plain bool, int and float, and a
         # value of the wrong type is a TypeError. Every bound is the core's

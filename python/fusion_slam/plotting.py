@@ -40,11 +40,14 @@ class MapPanel:
         grid: the occupancy grid (yaw of its origin is ignored: the filter's maps have none).
         trajectories: label → poses (n, 2 or 3), metres; labels ``"true"`` and ``"odometry"``
             get their own style.
+        loop_closures: pairs of map points ((x, y), (x, y)) metres, drawn as links: the two
+            poses of each loop closure.
     """
 
     title: str
     grid: OccupancyGrid
     trajectories: Mapping[str, np.ndarray] = field(default_factory=dict)
+    loop_closures: Sequence[tuple[tuple[float, float], tuple[float, float]]] = ()
 
 
 _UNKNOWN_GREY = 0.8
@@ -87,10 +90,14 @@ def draw_map(
             continue
         style = _STYLES.get(label) or {"color": next(estimates, "tab:red"), "linewidth": 1.2}
         ax.plot(xy[:, 0], xy[:, 1], label=label, **style)
+    for i, (a, b) in enumerate(panel.loop_closures):
+        label = f"loop closures ({len(panel.loop_closures)})" if i == 0 else None
+        ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:green", linewidth=0.8, label=label)
+        ax.plot([a[0], b[0]], [a[1], b[1]], "o", color="tab:green", markersize=2.5)
     # Raw odometry may wander far off the map: the map's extent sets the view.
     ax.set_xlim(view[0], view[1])
     ax.set_ylim(view[2], view[3])
-    if panel.trajectories:
+    if panel.trajectories or panel.loop_closures:
         ax.legend(loc="best", fontsize="small", framealpha=0.8)
     ax.set_title(panel.title, fontsize="medium")
     ax.set_xlabel("x [m]")

@@ -15,7 +15,15 @@ from fusion_slam.config import SlamConfig
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
 
-__all__ = ["FusionSlam", "Pose", "Diagnostics", "ParticleSet", "TrajectoryMode", "TRAJECTORY_MODES"]
+__all__ = [
+    "FusionSlam",
+    "Pose",
+    "Diagnostics",
+    "ParticleSet",
+    "LoopClosure",
+    "TrajectoryMode",
+    "TRAJECTORY_MODES",
+]
 
 TrajectoryMode = Literal["smoothed", "interpolated", "forward"]
 """How :meth:`FusionSlam.trajectory` fills the steps (see there)."""
@@ -37,6 +45,23 @@ class ParticleSet(NamedTuple):
     """(n, 3) array of x m, y m, theta rad (map frame)."""
     weights: np.ndarray
     """(n,) normalised weights."""
+
+
+class LoopClosure(NamedTuple):
+    """A loop closure the back end accepted (``SlamConfig(loop_closure=True)``)."""
+
+    from_step: int
+    """Index of the older step (the number of ``step`` calls before it)."""
+    to_step: int
+    """Index of the newer step, whose scan closed the loop."""
+    from_stamp: float
+    """Stamp of the older step, seconds."""
+    to_stamp: float
+    """Stamp of the newer step, seconds."""
+    relative: Pose
+    """Where the newer pose lies seen from the older one, as the scans matched."""
+    score: float
+    """The match's score: mean hit likelihood of the scan's points in the submap (0–1)."""
 
 
 @dataclass(frozen=True)
@@ -69,6 +94,11 @@ class Diagnostics:
     """Weighted standard deviation of the particles' headings after the step, radians."""
     step_time_s: float
     """Compute time of the step, seconds."""
+    loop_closures: int
+    """Loop closures accepted at this step (0 without ``loop_closure``)."""
+    loop_rejections: int
+    """Loop-closure candidates rejected at this step: no match above ``loop_min_score``, an
+    ambiguous match, or one no second match agreed with."""
     best_particle: int
     """Index of the best particle."""
 
@@ -287,6 +317,17 @@ class FusionSlam:
     def diagnostics(self) -> Diagnostics:
         """What the filter did at the last step."""
         return Diagnostics(**self._core.diagnostics())
+
+    def loop_closures(self) -> list[LoopClosure]:
+        """The loop closures accepted so far, oldest first (none without ``loop_closure``)."""
+        return [
+            LoopClosure(a, b, sa, sb, Pose(*rel), score)
+            for a, b, sa, sb, rel, score in self._core.loop_closures()
+        ]
+
+    def loop_rejections(self) -> int:
+        """Loop-closure candidates rejected so far."""
+        return self._core.loop_rejections()
 
     def map_memory_bytes(self) -> int:
         """Bytes of map memory held by all particles (tiles shared by particles counted once)."""

@@ -360,6 +360,32 @@ impl PyFilter {
         Some((p.x, p.y, p.theta))
     }
 
+    /// The accepted loop closures: (from_step, to_step, from_stamp s, to_stamp s,
+    /// (x m, y m, theta rad) of the newer pose seen from the older, score).
+    #[allow(clippy::type_complexity)]
+    fn loop_closures(&self) -> Vec<(usize, usize, f64, f64, (f64, f64, f64), f64)> {
+        self.inner
+            .loop_closures()
+            .iter()
+            .map(|c| {
+                let r = c.relative;
+                (
+                    c.from_step,
+                    c.to_step,
+                    c.from_stamp,
+                    c.to_stamp,
+                    (r.x, r.y, r.theta),
+                    c.score,
+                )
+            })
+            .collect()
+    }
+
+    /// Loop-closure candidates rejected so far.
+    fn loop_rejections(&self) -> usize {
+        self.inner.loop_rejections()
+    }
+
     /// Bytes of map memory over all particles, shared tiles counted once.
     fn map_memory_bytes(&self) -> usize {
         self.inner.map_memory_bytes()

@@ -7,20 +7,28 @@
 //!   corridors joined into a loop of about 80 m, too long for raw odometry to close.
 //! - `long_corridor`: a 40 m featureless corridor where scan matching is degenerate along its
 //!   axis, with a feature-rich room at each end.
+//! - `office_ring`: a 50 m × 30 m office floor with a ring corridor of about 128 m, driven
+//!   twice: a loop long enough that it needs loop closure.
+//! - `twin_rooms`: two identical rooms side by side off a corridor (perceptual aliasing) and
+//!   a third room at its end.
 
 /// Names of the built-in worlds, in a stable order.
-pub const BUILTIN_NAMES: [&str; 4] = [
+pub const BUILTIN_NAMES: [&str; 6] = [
     "turtlebot3_world",
     "turtlebot3_house",
     "office_loop",
     "long_corridor",
+    "office_ring",
+    "twin_rooms",
 ];
 
-const BUILTIN_JSON: [&str; 4] = [
+const BUILTIN_JSON: [&str; 6] = [
     include_str!("../worlds/turtlebot3_world.json"),
     include_str!("../worlds/turtlebot3_house.json"),
     include_str!("../worlds/office_loop.json"),
     include_str!("../worlds/long_corridor.json"),
+    include_str!("../worlds/office_ring.json"),
+    include_str!("../worlds/twin_rooms.json"),
 ];
 
 /// The JSON text of a built-in world.

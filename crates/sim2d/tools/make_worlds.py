@@ -1,8 +1,10 @@
-"""Generates the designed worlds `office_loop` and `long_corridor` and checks the exploration
-routes of all built-in worlds (clearance of every route segment from every surface).
+"""Generates the designed worlds `office_loop`, `long_corridor`, `office_ring` and
+`twin_rooms` and checks the exploration routes of all built-in worlds (clearance of every
+route segment from every surface).
 
 Run from the repository root: `python crates/sim2d/tools/make_worlds.py [--check-only]`.
-Writes crates/sim2d/worlds/{office_loop,long_corridor}.json and adds/updates the `route`
+Writes crates/sim2d/worlds/{office_loop,long_corridor,office_ring,twin_rooms}.json and
+adds/updates the `route`
 of the TurtleBot3 worlds (their other keys are left as copied from the shared files).
 """
 
@@ -213,6 +215,149 @@ def long_corridor() -> dict:
     }
 
 
+def office_ring() -> dict:
+    """50 m x 30 m office floor: a ring corridor (2.2 m wide, about 128 m round its centre line)
+    between offices along the outer walls and a core of offices, doors at irregular places and
+    a few cabinets and pillars in the corridor; the route drives the ring twice. Built to need
+    loop closure: over a loop this long, odometry's heading drift bends the map."""
+    shapes: list[dict] = []
+    W, H = 50.0, 30.0
+    a, b = 3.0, 5.2  # corridor outer and inner wall offsets from the building's outer walls
+    shapes += wall("outer_s", (0, 0), (W, 0))
+    shapes += wall("outer_n", (0, H), (W, H))
+    shapes += wall("outer_w", (0, 0), (0, H))
+    shapes += wall("outer_e", (W, 0), (W, H))
+    # Corridor walls with doors (offset from the wall's start, width).
+    shapes += wall(
+        "ring_s_out", (a, a), (W - a, a), doors=[(4.0, 0.9), (11.5, 0.9), (17.0, 1.6), (29.0, 0.9), (37.5, 0.9)]
+    )
+    shapes += wall("ring_n_out", (a, H - a), (W - a, H - a), doors=[(6.5, 0.9), (15.0, 0.9), (27.5, 1.6), (36.0, 0.9)])
+    shapes += wall("ring_w_out", (a, a), (a, H - a), doors=[(7.0, 0.9), (16.5, 0.9)])
+    shapes += wall("ring_e_out", (W - a, a), (W - a, H - a), doors=[(5.0, 0.9), (13.0, 1.6), (20.0, 0.9)])
+    shapes += wall("ring_s_in", (b, b), (W - b, b), doors=[(6.0, 0.9), (14.0, 0.9), (25.5, 0.9), (33.0, 1.6)])
+    shapes += wall("ring_n_in", (b, H - b), (W - b, H - b), doors=[(3.0, 0.9), (19.0, 0.9), (31.5, 0.9)])
+    shapes += wall("ring_w_in", (b, b), (b, H - b), doors=[(5.5, 0.9), (13.0, 0.9)])
+    shapes += wall("ring_e_in", (W - b, b), (W - b, H - b), doors=[(9.5, 0.9), (16.0, 0.9)])
+    # Office dividers outside the ring, uneven widths.
+    for i, x in enumerate([7.0, 12.5, 21.0, 26.0, 34.5, 43.0]):
+        shapes += wall(f"s_div_{i}", (x, 0), (x, a))
+    for i, x in enumerate([9.0, 16.5, 24.0, 33.0, 39.5]):
+        shapes += wall(f"n_div_{i}", (x, H - a), (x, H))
+    for i, y in enumerate([9.0, 17.5, 23.0]):
+        shapes += wall(f"w_div_{i}", (0, y), (a, y))
+    for i, y in enumerate([7.5, 14.0, 21.5]):
+        shapes += wall(f"e_div_{i}", (W - a, y), (W, y))
+    # The core: a row of offices along each long side, split at y = 15.
+    shapes += wall("core_mid", (b, 15.0), (W - b, 15.0), doors=[(12.0, 1.2), (30.0, 1.2)])
+    for i, x in enumerate([11.0, 18.5, 24.0, 31.0, 38.0]):
+        shapes += wall(f"core_s_div_{i}", (x, b), (x, 15.0))
+    for i, x in enumerate([13.5, 20.0, 28.5, 36.5]):
+        shapes += wall(f"core_n_div_{i}", (x, 15.0), (x, H - b))
+    # In the corridor: cabinets against the walls and pillars, at irregular places.
+    for i, (x0, y0, x1, y1) in enumerate(
+        [
+            (9.0, 3.1, 10.2, 3.55),
+            (23.5, 4.7, 24.3, 5.1),
+            (40.0, 3.1, 41.5, 3.5),
+            (46.45, 11.0, 46.9, 12.4),
+            (45.1, 19.0, 45.5, 20.0),
+            (30.0, 26.45, 31.4, 26.9),
+            (12.0, 24.9, 13.0, 25.3),
+            (3.1, 20.0, 3.5, 21.5),
+            (4.7, 9.0, 5.1, 9.8),
+        ]
+    ):
+        shapes.append(box(f"cabinet_{i}", x0, y0, x1, y1))
+    for i, (cx, cy, r) in enumerate([(17.5, 4.9, 0.15), (46.6, 25.0, 0.2), (21.0, 26.6, 0.15)]):
+        shapes.append({"kind": "circle", "name": f"pillar_{i}", "center": [cx, cy], "radius": r})
+    # Desks in the offices (seen through the doors).
+    for i, (x0, y0, x1, y1) in enumerate(
+        [
+            (4.0, 0.6, 5.5, 1.6),
+            (14.0, 1.0, 15.5, 2.0),
+            (28.0, 0.6, 29.0, 2.2),
+            (41.0, 1.2, 42.5, 2.0),
+            (7.5, 27.2, 9.0, 28.2),
+            (26.0, 28.0, 27.5, 29.0),
+            (42.0, 27.0, 43.5, 28.5),
+            (8.0, 6.5, 9.5, 7.5),
+            (27.0, 10.0, 28.5, 11.5),
+            (40.0, 20.0, 41.5, 21.5),
+            (16.0, 20.5, 17.0, 22.0),
+        ]
+    ):
+        shapes.append(box(f"desk_{i}", x0, y0, x1, y1))
+    c0, c1 = (a + b) / 2, (W - (a + b) / 2, H - (a + b) / 2)
+    lap = [[c1[0], c0], [c1[0], c1[1]], [c0, c1[1]], [c0, c0]]
+    route = lap + lap + [[25.0, c0]]
+    return {
+        "name": "office_ring",
+        "source": "designed for fusion-slam (crates/sim2d/tools/make_worlds.py); public domain",
+        "units": "metres; walls 0.15 m thick; doors 0.9 m or 1.6 m wide; ring corridor 2.2 m wide",
+        "spawn": [c0, c0, 0.0],
+        "shapes": shapes,
+        "route": route,
+    }
+
+
+def twin_rooms() -> dict:
+    """Two identical 4.25 m x 4 m rooms side by side off one corridor, sharing a wall
+    (perceptual aliasing: a scan in one fits the other 4.25 m away), then a third, different
+    room at the corridor's end; the route visits the first twin, the second, the third and
+    comes back to the first."""
+    shapes: list[dict] = []
+    side = 4.25
+    h = WALL / 2
+
+    def furniture(name: str, x0: float) -> list[dict]:
+        return [
+            box(f"{name}_table", x0 + 0.6, 3.6, x0 + 1.8, 4.4),
+            box(f"{name}_shelf", x0 + 3.4, 2.0, x0 + 3.9, 3.4),
+            {"kind": "circle", "name": f"{name}_bin", "center": [x0 + 2.7, 4.5], "radius": 0.25},
+        ]
+
+    # Side walls stand on the corridor wall's north face (y = 1.075), not through it.
+    for i, x in enumerate([0.0, side, 2 * side]):
+        shapes.append(box(f"twin_wall_{i}", x - h, 1.0 + h, x + h, 5.0 + h))
+    shapes.append(box("twin_n", -h, 5.0 - h, 2 * side + h, 5.0 + h))
+    shapes += furniture("twin_a", 0.0)
+    shapes += furniture("twin_b", side)
+    # The corridor (y -1..1) with the rooms' doors in its north wall, at the same place in
+    # each room.
+    shapes += wall("corr_n", (-1.0, 1.0), (20.0, 1.0), doors=[(4.0, 0.9), (4.0 + side, 0.9)])
+    shapes += wall("corr_s", (-1.0, -1.0), (20.0, -1.0))
+    shapes += wall("corr_w", (-1.0, -1.0), (-1.0, 1.0))
+    # The far room: different.
+    shapes += wall("far_w_s", (20.0, -1.0), (20.0, -3.0))
+    shapes += wall("far_w_n", (20.0, 1.0), (20.0, 3.0))
+    shapes += wall("far_s", (20.0, -3.0), (26.0, -3.0))
+    shapes += wall("far_n", (20.0, 3.0), (26.0, 3.0))
+    shapes += wall("far_e", (26.0, -3.0), (26.0, 3.0))
+    shapes.append(box("far_block", 22.5, -0.8, 24.0, 0.8))
+    shapes.append({"kind": "circle", "name": "far_pillar", "center": [25.3, 2.3], "radius": 0.2})
+    shapes.append(box("corr_cabinet", 13.0, -0.95, 14.2, -0.55))
+
+    def visit(x0: float) -> list[list[float]]:
+        return [[x0 + 3.0, 2.5], [x0 + 1.2, 2.5], [x0 + 1.2, 1.6], [x0 + 3.0, 1.6], [x0 + 3.0, 0.0]]
+
+    route = (
+        visit(0.0)
+        + [[side + 3.0, 0.0]]
+        + visit(side)
+        + [[21.5, 0.0], [21.5, -2.0], [25.0, -2.0], [25.0, 1.6], [21.5, 2.0], [21.5, 0.0]]
+        + [[3.0, 0.0]]
+        + visit(0.0)[:3]
+    )
+    return {
+        "name": "twin_rooms",
+        "source": "designed for fusion-slam (crates/sim2d/tools/make_worlds.py); public domain",
+        "units": "metres; walls 0.15 m thick; doors 0.9 m wide",
+        "spawn": [3.0, 0.0, 1.5708],
+        "shapes": shapes,
+        "route": route,
+    }
+
+
 TB3_ROUTES = {
     "turtlebot3_world": [
         [-2.0, -0.5],
@@ -342,6 +487,8 @@ def main() -> None:
         worlds[name] = world
     worlds["office_loop"] = office_loop()
     worlds["long_corridor"] = long_corridor()
+    worlds["office_ring"] = office_ring()
+    worlds["twin_rooms"] = twin_rooms()
     ok = all([check_route(w) for w in worlds.values()])
     if not check_only:
         for name, world in worlds.items():

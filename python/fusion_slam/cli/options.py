@@ -141,6 +141,14 @@ def _add_output_options(p: argparse.ArgumentParser, default_out: str) -> None:
 def _add_filter_options(p: argparse.ArgumentParser, *, particles_default: int | None) -> None:
     default = "the config file's, else 30" if particles_default is None else particles_default
     p.add_argument(
+        "--loop-closure",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="the pose-graph loop closure (docs/LOOP_CLOSURE.md); --no-loop-closure runs the "
+        "paper's filter exactly (default: the config file's loop_closure, else the "
+        "SlamConfig default); --set loop_closure=... wins over it",
+    )
+    p.add_argument(
         "--particles",
         metavar="N",
         type=_whole_number(1),
@@ -348,13 +356,22 @@ def pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "config_file": getattr(args, "config", None),
         "seed": args.seed,
         "threads": args.threads,
-        "overrides": dict(args.set) or None,
+        "overrides": _overrides(args),
         "align": getattr(args, "align", False),
         "sim_seed": args.sim_seed,
         "scan_latency": getattr(args, "scan_latency", "auto"),
         "progress": progress_wanted(args),
         **_input_kwargs(args),
     }
+
+
+def _overrides(args: argparse.Namespace) -> dict[str, Any] | None:
+    """``--set`` assignments, over ``--loop-closure`` / ``--no-loop-closure``."""
+    out: dict[str, Any] = {}
+    if getattr(args, "loop_closure", None) is not None:
+        out["loop_closure"] = args.loop_closure
+    out.update(dict(args.set))
+    return out or None
 
 
 def open_input(spec: str, args: argparse.Namespace) -> Source:

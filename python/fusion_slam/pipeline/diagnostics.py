@@ -44,7 +44,8 @@ class DiagnosticsLog:
         """Totals and means over the processed steps (``None`` where no step was processed).
 
         Keys: ``steps``, ``processed``, ``resamplings``, ``failed_matches`` (summed over steps
-        and particles), ``mean_n_eff``, ``min_n_eff``, ``mean_sample_variance`` (eq. 3, over
+        and particles), ``loop_closures`` and ``loop_rejections`` (accepted and rejected loop
+        closures, summed over steps), ``mean_n_eff``, ``min_n_eff``, ``mean_sample_variance`` (eq. 3, over
         processed steps), ``mean_match_score``, ``mean_matched_fraction``,
         ``mean_proposal_n_eff``, ``mean_position_spread_m`` and ``max_position_spread_m``
         (metres), ``mean_heading_spread_rad``, ``mean_step_ms`` and ``max_step_ms`` (compute time of
@@ -64,6 +65,8 @@ class DiagnosticsLog:
             "processed": int(processed.sum()),
             "resamplings": int(np.count_nonzero(a["resampled"])) if len(self) else 0,
             "failed_matches": int(np.sum(a["failed_matches"])) if len(self) else 0,
+            "loop_closures": int(np.sum(a["loop_closures"])) if len(self) else 0,
+            "loop_rejections": int(np.sum(a["loop_rejections"])) if len(self) else 0,
             "mean_n_eff": over_processed("n_eff", np.mean),
             "min_n_eff": over_processed("n_eff", np.min),
             "mean_sample_variance": over_processed("sample_variance", np.mean),

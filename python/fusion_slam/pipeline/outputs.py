@@ -238,12 +238,20 @@ def write_outputs(
         if truth is not None:
             tracks["true"] = truth
         tracks[f"{result.method} estimate"] = result.poses
+        links = [
+            (
+                (float(result.poses[c.from_step, 0]), float(result.poses[c.from_step, 1])),
+                (float(result.poses[c.to_step, 0]), float(result.poses[c.to_step, 1])),
+            )
+            for c in result.loop_closures
+        ]
         written["figure"] = save_map_figure(
             out / "map.png",
             MapPanel(
                 f"{result.method}, {result.config.particles} particles — {result.source.name}",
                 result.grid,
                 tracks,
+                links,
             ),
         )
     if "diagnostics" in wanted:

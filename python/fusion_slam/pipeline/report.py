@@ -218,6 +218,10 @@ def _filter_line(d: dict[str, float | int | None]) -> str:
         parts.append(f"mean SV {d['mean_sample_variance']:.4f}")
     if d["failed_matches"]:
         parts.append(f"{d['failed_matches']} failed scan matches")
+    if d["loop_closures"] or d["loop_rejections"]:
+        parts.append(
+            f"{d['loop_closures']} loop closures ({d['loop_rejections']} candidates rejected)"
+        )
     return ", ".join(parts)
 
 

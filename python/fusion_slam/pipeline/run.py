@@ -30,7 +30,7 @@ from fusion_slam.pipeline.metrics import (
     overlapping_relations,
 )
 from fusion_slam.pipeline.sources import Source, open_source
-from fusion_slam.slam import FusionSlam
+from fusion_slam.slam import FusionSlam, LoopClosure
 
 __all__ = [
     "PipelineResult",
@@ -72,6 +72,7 @@ class PipelineResult:
         true_grid: the true occupancy grid at the map's resolution (simulator), or ``None``.
         latency_estimate: the scan latency estimate the run used (``config.scan_latency``),
             or ``None`` when the latency was given or known.
+        loop_closures: the loop closures the filter accepted (``config.loop_closure``).
     """
 
     source: Source
@@ -90,6 +91,7 @@ class PipelineResult:
     map_accuracy: MapAccuracy | None = None
     true_grid: OccupancyGrid | None = None
     latency_estimate: LatencyEstimate | None = None
+    loop_closures: tuple[LoopClosure, ...] = ()
 
     @property
     def scans(self) -> int:
@@ -373,4 +375,5 @@ def run_pipeline(
         map_accuracy=accuracy,
         true_grid=true_grid,
         latency_estimate=latency_estimate,
+        loop_closures=tuple(slam.loop_closures()),
     )
