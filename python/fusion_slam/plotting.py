@@ -91,8 +91,8 @@ def draw_map(
         style = _STYLES.get(label) or {"color": next(estimates, "tab:red"), "linewidth": 1.2}
         ax.plot(xy[:, 0], xy[:, 1], label=label, **style)
     for i, (a, b) in enumerate(panel.loop_closures):
-        label = f"loop closures ({len(panel.loop_closures)})" if i == 0 else None
-        ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:green", linewidth=0.8, label=label)
+        link = f"loop closures ({len(panel.loop_closures)})" if i == 0 else "_nolegend_"
+        ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:green", linewidth=0.8, label=link)
         ax.plot([a[0], b[0]], [a[1], b[1]], "o", color="tab:green", markersize=2.5)
     # Raw odometry may wander far off the map: the map's extent sets the view.
     ax.set_xlim(view[0], view[1])

@@ -42,7 +42,7 @@ class _Loader(yaml.SafeLoader):
                         key_node.start_mark,
                     )
                 first_line[key] = key_node.start_mark.line
-        return super().construct_mapping(node, deep=deep)  # type: ignore[no-any-return]
+        return super().construct_mapping(node, deep=deep)  # type: ignore[arg-type,no-any-return]
 
 
 _Loader.add_implicit_resolver(

@@ -25,6 +25,9 @@ use crate::loop_closure::submap::{grid_of, Submap};
 use crate::pose::{wrap_angle, Pose2};
 use crate::scan_matcher::{match_scan, MatcherParams};
 
+/// The nodes a submap was built from, with the poses it was built at.
+type SubmapMembers = Vec<(usize, Pose2)>;
+
 /// An accepted loop closure.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Closure {
@@ -95,7 +98,7 @@ pub struct LoopCloser {
     total_rejected: usize,
     /// Submaps built lately, the most recently used last, with the nodes and poses they were
     /// built from.
-    submaps: Vec<(Vec<(usize, Pose2)>, Arc<Submap>)>,
+    submaps: Vec<(SubmapMembers, Arc<Submap>)>,
     /// Detection rests until this node (after an accepted closure).
     rest_until: usize,
 }
@@ -306,7 +309,7 @@ impl LoopCloser {
     ) -> Option<Arc<Submap>> {
         let p = self.params;
         let centre = ((travel_j / SUBMAP_STRIDE_M).floor() + 0.5) * SUBMAP_STRIDE_M;
-        let members: Vec<(usize, Pose2)> = self
+        let members: SubmapMembers = self
             .nodes
             .iter()
             .enumerate()

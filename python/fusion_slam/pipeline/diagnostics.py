@@ -45,8 +45,8 @@ class DiagnosticsLog:
 
         Keys: ``steps``, ``processed``, ``resamplings``, ``failed_matches`` (summed over steps
         and particles), ``loop_closures`` and ``loop_rejections`` (accepted and rejected loop
-        closures, summed over steps), ``mean_n_eff``, ``min_n_eff``, ``mean_sample_variance`` (eq. 3, over
-        processed steps), ``mean_match_score``, ``mean_matched_fraction``,
+        closures, summed over steps), ``mean_n_eff``, ``min_n_eff``, ``mean_sample_variance``
+        (eq. 3, over processed steps), ``mean_match_score``, ``mean_matched_fraction``,
         ``mean_proposal_n_eff``, ``mean_position_spread_m`` and ``max_position_spread_m``
         (metres), ``mean_heading_spread_rad``, ``mean_step_ms`` and ``max_step_ms`` (compute time of
         processed steps, milliseconds).

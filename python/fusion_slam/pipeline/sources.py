@@ -256,8 +256,9 @@ def _open_bag(path: Path, name: str, options: BagOptions) -> Source:
         tf = options.tf_topic or "/tf"
         topics = ", ".join(dict.fromkeys([tf, f"{tf}_static", "/tf_static"]))
         warnings.warn(
-            f"{name}: no transform of the laser's frame found on {topics}; the laser is taken to sit upright at the robot's origin "
-            "(--laser-offset X,Y,YAW and --laser-upside-down yes|no set it)",
+            f"{name}: no transform of the laser's frame found on {topics}; the laser is taken "
+            "to sit upright at the robot's origin (--laser-offset X,Y,YAW and "
+            "--laser-upside-down yes|no set it)",
             UserWarning,
             stacklevel=3,
         )
