@@ -194,7 +194,7 @@ impl Default for SlamConfig {
             loop_closure: true,
             loop_min_travel: 10.0,
             loop_search_radius: 4.0,
-            loop_min_score: 0.6,
+            loop_min_score: 0.75,
         }
     }
 }

@@ -156,7 +156,7 @@ class SlamConfig:
     loop_search_radius: float = 4.0
     """Loop closure: the widest search radius around a candidate, metres (the radius grows
     with the path driven since the candidate, up to this; at most 10)."""
-    loop_min_score: float = 0.6
+    loop_min_score: float = 0.75
     """Loop closure: a match counts only above this score, the mean hit likelihood of the
     scan's points in the submap (0–1)."""
 

@@ -92,8 +92,8 @@ def draw_map(
         ax.plot(xy[:, 0], xy[:, 1], label=label, **style)
     for i, (a, b) in enumerate(panel.loop_closures):
         link = f"loop closures ({len(panel.loop_closures)})" if i == 0 else "_nolegend_"
-        ax.plot([a[0], b[0]], [a[1], b[1]], color="tab:green", linewidth=0.8, label=link)
-        ax.plot([a[0], b[0]], [a[1], b[1]], "o", color="tab:green", markersize=2.5)
+        ax.plot([a[0], b[0]], [a[1], b[1]], color="magenta", linewidth=0.8, label=link)
+        ax.plot([a[0], b[0]], [a[1], b[1]], "o", color="magenta", markersize=2.5)
     # Raw odometry may wander far off the map: the map's extent sets the view.
     ax.set_xlim(view[0], view[1])
     ax.set_ylim(view[2], view[3])

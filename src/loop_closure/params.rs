@@ -44,8 +44,11 @@ pub const AGREE: (f64, f64) = (0.3, 0.06);
 /// then it is rejected.
 pub const CONSISTENCY_WINDOW: usize = 8;
 /// A closure whose correction at the current pose is below this (metres, radians) is kept
-/// in the graph but changes nothing now: no optimisation, no rebuilt map.
-pub const APPLY_THRESHOLD: (f64, f64) = (0.10, 0.02);
+/// in the graph but changes nothing now: no optimisation, no rebuilt map. About 3 σ of a
+/// closure's own position error and 1.75 σ of its heading error ([`LOOP_STD`]): below that,
+/// the correction is mostly the matcher's noise, and applying it made small, well-mapped
+/// worlds worse (turtlebot3_house, docs/BENCHMARKS.md).
+pub const APPLY_THRESHOLD: (f64, f64) = (0.15, 0.035);
 /// Standard deviations of a consecutive-scan edge: a floor plus a part per metre driven
 /// (metres; radians, with a part per radian turned).
 pub const STEP_STD_XY: (f64, f64) = (0.005, 0.02);
