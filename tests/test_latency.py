@@ -103,6 +103,13 @@ def test_estimate_is_zero_without_latency(sim_scans):
     assert estimate.seconds < 0.02
 
 
+def test_estimate_finds_a_tenth_of_a_second(sim_scans):
+    # Issue 17: a laser late by 0.1 s gives 0.1 ± 0.02 s (0 s without latency: above).
+    scans, laser = sim_scans
+    estimate = estimate_scan_latency(_with_latency(scans, 0.1), laser)
+    assert estimate.seconds == pytest.approx(0.1, abs=0.02)
+
+
 def test_estimate_needs_enough_scans(sim_scans):
     scans, laser = sim_scans
     estimate = estimate_scan_latency(scans[:5], laser)
