@@ -41,6 +41,13 @@ def _closure_error(c: LoopClosure, frames) -> tuple[float, float]:
     return float(np.hypot(off[0], off[1])), float(abs(off[2]))
 
 
+def _assert_true(closures: list[LoopClosure], frames) -> None:
+    """Every closure within 0.2 m and 0.05 rad of the true relative pose."""
+    for c in closures:
+        dxy, dth = _closure_error(c, frames)
+        assert dxy < 0.2 and dth < 0.05, f"{c}: {dxy:.3f} m, {dth:.4f} rad from the truth"
+
+
 @pytest.fixture(scope="module")
 def ring():
     # The first lap of office_ring (128 m) and 35 m more: the loop closes once.
@@ -57,8 +64,7 @@ def test_the_ring_closes_with_true_closures(ring):
         assert isinstance(c, LoopClosure) and isinstance(c.relative, Pose)
         assert c.to_step > c.from_step and c.to_stamp > c.from_stamp
         assert 0.0 < c.score <= 1.0
-        dxy, dth = _closure_error(c, frames)
-        assert dxy < 0.2 and dth < 0.05, f"{c}: {dxy:.3f} m, {dth:.4f} rad from the truth"
+    _assert_true(closures, frames)
 
 
 def test_the_ring_is_no_worse_with_loop_closure(ring):
@@ -81,9 +87,7 @@ def test_twin_rooms_accepts_only_true_closures():
     # Two identical rooms side by side: a scan in one fits the other 4.25 m away.
     slam, frames, sim = _drive("twin_rooms", None)
     paper, _, _ = _drive("twin_rooms", None, loop_closure=False)
-    for c in slam.loop_closures():
-        dxy, dth = _closure_error(c, frames)
-        assert dxy < 0.2 and dth < 0.05, f"{c}: {dxy:.3f} m, {dth:.4f} rad from the truth"
+    _assert_true(slam.loop_closures(), frames)
     f1 = map_accuracy(slam.map(), sim.true_grid(slam.map().resolution)).f1
     f1_paper = map_accuracy(paper.map(), sim.true_grid(paper.map().resolution)).f1
     assert f1 >= f1_paper - 0.01, f"F1 {f1:.3f} against {f1_paper:.3f}"
@@ -127,9 +131,7 @@ def test_loop_closure_corrects_the_long_corridor():
     slam, frames, sim = _drive("long_corridor", None)
     paper, _, _ = _drive("long_corridor", None, loop_closure=False)
     assert slam.loop_closures()
-    for c in slam.loop_closures():
-        dxy, dth = _closure_error(c, frames)
-        assert dxy < 0.2 and dth < 0.05, f"{c}: {dxy:.3f} m, {dth:.4f} rad from the truth"
+    _assert_true(slam.loop_closures(), frames)
     with_closure, without = _ate(slam, frames), _ate(paper, frames)
     assert with_closure < 0.8 * without, f"{with_closure:.3f} m against {without:.3f} m"
     f1 = map_accuracy(slam.map(), sim.true_grid(slam.map().resolution)).f1
