@@ -11,6 +11,7 @@ import pytest
 from _room import LASER, drive, room_segments, scan
 from fusion_slam import FusionSlam, SlamConfig
 from fusion_slam.geometry import interpolate_poses, relative
+from fusion_slam.pipeline import latency as latency_module
 from fusion_slam.pipeline.latency import estimate_scan_latency
 from fusion_slam.pipeline.sources import open_source
 
@@ -143,3 +144,44 @@ def test_stamps_that_stop_advancing_do_not_hold_the_robot_still():
         slam.step(scan(segs, pose), pose, 1.0)
     assert slam.processed_scans >= 2
     assert slam.pose.x > 2.0
+
+
+# The checks that keep a latency the log does not clearly show from being used (issue 17:
+# a wrong latency doubled a held-out log's error). Per-pair disagreements built by hand:
+# one row per lag (0, 0.1, 0.2 s), one column per scan pair.
+LAGS = np.array([0.0, 0.1, 0.2])
+
+
+def test_a_clear_latency_passes_the_checks():
+    ripple = 0.01 * np.sin(np.arange(40.0))
+    pair_cost = np.array([1.0 + ripple, 0.5 + ripple, 0.8 + ripple])
+    cost = np.sqrt(pair_cost.mean(axis=1))
+    assert latency_module._doubt(LAGS, pair_cost, cost, 1) == ""
+
+
+def test_a_dip_within_the_noise_is_not_used():
+    # Lag 0.1 s is better on average (0.8 against 1.0: an RMS 11 % lower) but by 0.2 with a
+    # per-pair spread of 0.8: 1.6 standard errors over 40 pairs.
+    at_lag = np.where(np.arange(40) % 2 == 0, 0.0, 1.6)
+    pair_cost = np.array([np.ones(40), at_lag, np.full(40, 2.0)])
+    cost = np.sqrt(pair_cost.mean(axis=1))
+    assert cost[1] < 0.9 * cost[0]
+    reason = latency_module._doubt(LAGS, pair_cost, cost, 1)
+    assert reason.startswith("no significant latency") and "1.6 standard errors" in reason
+
+
+def test_a_latency_only_part_of_the_log_shows_is_not_used():
+    # The first half is best at 0.1 s, the second at 0.2 s.
+    ripple = 0.01 * np.sin(np.arange(40.0))
+    first = np.array([1.0, 0.2, 0.6])[:, None] + ripple[:20]
+    second = np.array([1.0, 0.6, 0.2])[:, None] + ripple[20:]
+    pair_cost = np.concatenate([first, second], axis=1)
+    cost = np.sqrt(pair_cost.mean(axis=1))
+    reason = latency_module._doubt(LAGS, pair_cost, cost, int(np.argmin(cost)))
+    assert reason == "the log's halves disagree (0.100 s and 0.200 s)"
+
+
+def test_no_gain_is_no_latency():
+    pair_cost = np.array([np.ones(40), np.full(40, 0.95), np.full(40, 2.0)])
+    cost = np.sqrt(pair_cost.mean(axis=1))
+    assert latency_module._doubt(LAGS, pair_cost, cost, 1) == "no clear latency"

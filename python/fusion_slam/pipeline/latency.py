@@ -13,6 +13,18 @@ heading change between ``t₁ − L`` and ``t₂ − L`` for candidate lags ``L`
 smallest disagreement is the estimate. The scan matcher starts from the odometry, so a pass
 run with a wrong latency pulls the estimate towards that latency; a second pass, run with the
 first estimate, removes most of that pull.
+
+A wrong latency makes a map worse than none (issue 17: 0.13 s estimated on a log whose
+laser was not late doubled its error), so an estimate is used only when the log shows it
+clearly; otherwise it is 0 s. Three checks, each on the per-pair disagreements:
+
+- the best lag lowers the RMS disagreement at 0 s by a clear fraction;
+- the lowering is significant: the mean of the per-pair differences (0 s minus the best
+  lag) is several of its standard errors, so a curve that dips by chance is not taken;
+- the first and the second half of the log, each on its own, find best lags close to each
+  other, so a latency one part of the log shows and the other does not is not taken.
+
+The thresholds are the constants below.
 """
 
 from __future__ import annotations
@@ -39,6 +51,10 @@ _MIN_PAIRS = 20
 """Fewer consecutive processed pairs than this give no estimate (0 s)."""
 _MIN_GAIN = 0.05
 """The best lag must lower the disagreement at 0 s by this fraction, or the estimate is 0 s."""
+_MIN_Z = 3.0
+"""The lowering must be at least this many standard errors of the per-pair differences."""
+_HALVES_AGREE_S = 0.04
+"""The two halves of the log must find best lags within this of each other, seconds."""
 
 
 @dataclass(frozen=True)
@@ -120,10 +136,12 @@ def estimate_scan_latency(
             return LatencyEstimate(
                 0.0, lags, np.zeros(0), max(processed.size - 1, 0), "too few processed scans"
             )
-        cost = _disagreement(stamps, odom, stamps[processed], matched, lags)
+        pair_cost = _pair_disagreement(stamps, odom, stamps[processed], matched, lags)
+        cost = np.sqrt(pair_cost.mean(axis=1))
         best = int(np.argmin(cost))
-        if cost[best] > (1.0 - _MIN_GAIN) * cost[0]:
-            return LatencyEstimate(0.0, lags, cost, processed.size - 1, "no clear latency")
+        doubt = _doubt(lags, pair_cost, cost, best)
+        if doubt:
+            return LatencyEstimate(0.0, lags, cost, processed.size - 1, doubt)
         latency = _refine(lags, cost, best)
         estimate = LatencyEstimate(latency, lags, cost, processed.size - 1)
     return estimate
@@ -150,21 +168,44 @@ def _scan_matched_headings(
     return headings, index
 
 
-def _disagreement(
+def _pair_disagreement(
     stamps: np.ndarray,
     odom: np.ndarray,
     at: np.ndarray,
     matched: np.ndarray,
     lags: np.ndarray,
 ) -> np.ndarray:
-    """RMS of the capped difference between matched and odometry heading changes, per lag."""
+    """Squared, capped difference between matched and odometry heading changes (rad²), one
+    row per lag and one column per consecutive pair."""
     d_matched = wrap_angle(np.diff(matched))
-    out = np.empty(lags.size)
+    out = np.empty((lags.size, d_matched.size))
     for j, lag in enumerate(lags):
         theta = interpolate_poses(stamps, odom, at - lag)[:, 2]
         r = wrap_angle(d_matched - wrap_angle(np.diff(theta)))
-        out[j] = math.sqrt(float(np.mean(np.minimum(r * r, _OUTLIER_RAD**2))))
+        out[j] = np.minimum(r * r, _OUTLIER_RAD**2)
     return out
+
+
+def _doubt(lags: np.ndarray, pair_cost: np.ndarray, cost: np.ndarray, best: int) -> str:
+    """Why the best lag is not clear enough to use (see the module docstring), or ``""``."""
+    if cost[best] > (1.0 - _MIN_GAIN) * cost[0]:
+        return "no clear latency"
+    gain = pair_cost[0] - pair_cost[best]
+    spread = float(np.std(gain, ddof=1))
+    z = float(np.mean(gain)) / spread * math.sqrt(gain.size) if spread > 0.0 else math.inf
+    if z < _MIN_Z:
+        return (
+            f"no significant latency ({lags[best]:.3f} s lowers the disagreement by "
+            f"{z:.1f} standard errors)"
+        )
+    half = gain.size // 2
+    first, second = (
+        float(lags[int(np.argmin(pair_cost[:, part].mean(axis=1)))])
+        for part in (slice(0, half), slice(half, None))
+    )
+    if abs(first - second) > _HALVES_AGREE_S:
+        return f"the log's halves disagree ({first:.3f} s and {second:.3f} s)"
+    return ""
 
 
 def _refine(lags: np.ndarray, cost: np.ndarray, best: int) -> float:
