@@ -6,6 +6,11 @@
 //! sum of its hit points (relative to the cell centre), so the likelihood can use the mean hit
 //! point instead of the centre. Cloning a grid copies only the tile pointers: particles that
 //! descend from one parent share its tiles until one of them writes to a tile.
+//!
+//! A grid has one occupancy threshold (a cell is occupied when `hits/visits` exceeds it), and
+//! each tile keeps a bitmap of its occupied cells at that threshold, one `u32` per row, brought
+//! up to date with every write. The likelihood's window search reads a window's occupancy from
+//! it with a few bit operations instead of reading every cell.
 
 use std::sync::Arc;
 
@@ -15,6 +20,9 @@ pub const TILE_BITS: i32 = 5;
 pub const TILE_SIDE: i32 = 1 << TILE_BITS;
 const TILE_MASK: i32 = TILE_SIDE - 1;
 const TILE_CELLS: usize = (TILE_SIDE * TILE_SIDE) as usize;
+/// One row of a tile's occupancy bitmap: bit `x` is cell `x` of the row.
+pub type OccupancyRow = u32;
+const _: () = assert!(OccupancyRow::BITS as i32 == TILE_SIDE);
 /// The most tiles one grid's rectangle may hold: 2²² pointers (32 MiB per particle), about
 /// 3.3 km × 3.3 km at 0.05 m resolution, or a 100 km × 107 m strip.
 pub const MAX_TILES: u64 = 1 << 22;
@@ -53,6 +61,9 @@ impl Cell {
 /// A square block of cells, shared copy-on-write between particles' grids.
 pub struct Tile {
     cells: [Cell; TILE_CELLS],
+    /// Row `ly`'s bit `lx` is set when local cell `(lx, ly)` is occupied at the grid's
+    /// threshold.
+    occupied: [OccupancyRow; TILE_SIDE as usize],
 }
 
 impl Tile {
@@ -62,10 +73,30 @@ impl Tile {
         &self.cells[local_index(ix, iy)]
     }
 
+    /// The occupancy bitmap of the row holding global row `iy` (bit `ix & (TILE_SIDE − 1)`
+    /// is cell `ix`).
+    #[inline]
+    pub fn occupied_row(&self, iy: i32) -> OccupancyRow {
+        self.occupied[(iy & TILE_MASK) as usize]
+    }
+
     fn empty() -> Arc<Tile> {
         Arc::new(Tile {
             cells: [Cell::default(); TILE_CELLS],
+            occupied: [0; TILE_SIDE as usize],
         })
+    }
+
+    /// Brings cell `i`'s bit of the bitmap up to date.
+    #[inline]
+    fn refresh(&mut self, i: usize, threshold: f32) {
+        let bit: OccupancyRow = 1 << (i & TILE_MASK as usize);
+        let row = &mut self.occupied[i >> TILE_BITS];
+        if self.cells[i].is_occupied(threshold) {
+            *row |= bit;
+        } else {
+            *row &= !bit;
+        }
     }
 }
 
@@ -122,6 +153,7 @@ impl CellRect {
 pub struct OccupancyGrid {
     resolution: f64,
     inv_resolution: f64,
+    occ_threshold: f32,
     // Tile rectangle: tiles (tx0..tx0+tw, ty0..ty0+th), row-major by ty.
     tx0: i32,
     ty0: i32,
@@ -131,12 +163,14 @@ pub struct OccupancyGrid {
 }
 
 impl OccupancyGrid {
-    /// An empty grid of the given resolution (metres per cell, > 0).
-    pub fn new(resolution: f64) -> Self {
+    /// An empty grid of the given resolution (metres per cell, > 0) whose tiles keep the
+    /// bitmap of the cells occupied at `occ_threshold`.
+    pub fn new(resolution: f64, occ_threshold: f32) -> Self {
         assert!(resolution > 0.0 && resolution.is_finite());
         Self {
             resolution,
             inv_resolution: 1.0 / resolution,
+            occ_threshold,
             tx0: 0,
             ty0: 0,
             tw: 0,
@@ -148,6 +182,11 @@ impl OccupancyGrid {
     /// Metres per cell.
     pub fn resolution(&self) -> f64 {
         self.resolution
+    }
+
+    /// The threshold of the tiles' occupancy bitmaps.
+    pub fn occ_threshold(&self) -> f32 {
+        self.occ_threshold
     }
 
     /// The cell holding a world point (metres).
@@ -265,15 +304,14 @@ impl OccupancyGrid {
         self.tiles = tiles;
     }
 
-    /// Mutable access to a cell, copying its tile first if another grid shares it.
+    /// Mutable access to the tile of a cell, copying it first if another grid shares it.
     /// The cell must lie inside the rectangle made by [`ensure_covers`](Self::ensure_covers).
     #[inline]
-    fn cell_mut(&mut self, ix: i32, iy: i32) -> &mut Cell {
+    fn tile_mut(&mut self, ix: i32, iy: i32) -> &mut Tile {
         let slot = self
             .tile_slot(ix, iy)
-            .expect("cell_mut outside the covered rectangle");
-        let tile = self.tiles[slot].get_or_insert_with(Tile::empty);
-        &mut Arc::make_mut(tile).cells[local_index(ix, iy)]
+            .expect("tile_mut outside the covered rectangle");
+        Arc::make_mut(self.tiles[slot].get_or_insert_with(Tile::empty))
     }
 
     /// Records one beam from `sensor` (world, metres) to `end`: every cell on the way gets a
@@ -289,13 +327,17 @@ impl OccupancyGrid {
         });
         self.trace_covered(x0, y0, x1, y1);
         let c = self.cell_center(x1, y1);
-        let cell = self.cell_mut(x1, y1);
+        let threshold = self.occ_threshold;
+        let tile = self.tile_mut(x1, y1);
+        let i = local_index(x1, y1);
+        let cell = &mut tile.cells[i];
         cell.visits += 1;
         if hit {
             cell.hits += 1;
             cell.sum_dx += (end.0 - c.0) as f32;
             cell.sum_dy += (end.1 - c.1) as f32;
         }
+        tile.refresh(i, threshold);
     }
 
     /// Bresenham from (x0,y0) to (x1,y1), visits on all cells but the last. The tile is
@@ -307,6 +349,7 @@ impl OccupancyGrid {
         let sy = if y0 < y1 { 1 } else { -1 };
         let mut err = dx + dy;
         let (mut x, mut y) = (x0, y0);
+        let threshold = self.occ_threshold;
         while x != x1 || y != y1 {
             let (tx, ty) = (x >> TILE_BITS, y >> TILE_BITS);
             let slot = self
@@ -314,7 +357,9 @@ impl OccupancyGrid {
                 .expect("trace outside the covered rectangle");
             let tile = Arc::make_mut(self.tiles[slot].get_or_insert_with(Tile::empty));
             while (x != x1 || y != y1) && x >> TILE_BITS == tx && y >> TILE_BITS == ty {
-                tile.cells[local_index(x, y)].visits += 1;
+                let i = local_index(x, y);
+                tile.cells[i].visits += 1;
+                tile.refresh(i, threshold);
                 let e2 = 2 * err;
                 if e2 >= dy {
                     err += dy;
@@ -435,7 +480,7 @@ mod tests {
 
     #[test]
     fn trace_marks_cells_and_mean_hit() {
-        let mut g = OccupancyGrid::new(0.1);
+        let mut g = OccupancyGrid::new(0.1, 0.25);
         g.trace_beam((0.05, 0.05), (1.03, 0.05), true);
         // cells 0..9 visited, cell 10 hit.
         for ix in 0..10 {
@@ -450,7 +495,7 @@ mod tests {
 
     #[test]
     fn grows_in_every_direction() {
-        let mut g = OccupancyGrid::new(0.05);
+        let mut g = OccupancyGrid::new(0.05, 0.25);
         for &(x, y) in &[(10.0, 10.0), (-10.0, 10.0), (-10.0, -10.0), (10.0, -10.0)] {
             g.trace_beam((0.0, 0.0), (x, y), true);
         }
@@ -465,7 +510,7 @@ mod tests {
 
     #[test]
     fn copy_on_write_leaves_original_and_shares_untouched_tiles() {
-        let mut a = OccupancyGrid::new(0.05);
+        let mut a = OccupancyGrid::new(0.05, 0.25);
         a.trace_beam((0.0, 0.0), (5.0, 0.0), true); // along +x
         a.trace_beam((0.0, 0.0), (0.0, 5.0), true); // along +y
         let before: Vec<i8> = a.ros_values(a.visited_bounds().unwrap(), 0.25);
@@ -488,7 +533,7 @@ mod tests {
 
     #[test]
     fn ros_values_thresholds() {
-        let mut g = OccupancyGrid::new(1.0);
+        let mut g = OccupancyGrid::new(1.0, 0.25);
         g.trace_beam((0.5, 0.5), (2.5, 0.5), true);
         let r = CellRect {
             min_x: 0,
@@ -504,7 +549,7 @@ mod tests {
 
     #[test]
     fn tiles_after_covering_predicts_growth_without_growing() {
-        let mut g = OccupancyGrid::new(0.05);
+        let mut g = OccupancyGrid::new(0.05, 0.25);
         let r = |x0, y0, x1, y1| CellRect {
             min_x: x0,
             min_y: y0,

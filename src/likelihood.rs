@@ -9,9 +9,13 @@
 //! - log-likelihood `ℓ = Σ −min(d, d_max)²/σ_l` (unmatched beams count as `d_max`).
 //!
 //! The inner loop has no transcendental function: `exp` comes from a table over `d²`, and the
-//! pose's `sin`/`cos` is computed once per evaluated pose.
+//! pose's `sin`/`cos` is computed once per evaluated pose. When both windows lie in one tile
+//! and the grid's occupancy threshold is the model's, the window's occupied cells and the
+//! free-cell check come from the tile's occupancy bitmap ([`crate::grid`]) with a few bit
+//! operations per row, and only the cells that pass are read; the result is the same as
+//! reading every cell.
 
-use crate::grid::{window_in_one_tile, Cell, OccupancyGrid};
+use crate::grid::{window_in_one_tile, Cell, OccupancyGrid, OccupancyRow, Tile};
 use crate::laser::PreparedScan;
 use crate::pose::Pose2;
 
@@ -98,6 +102,18 @@ impl BeamModel {
         let (hx, hy) = grid.cell_index(e.0, e.1);
         let (fx, fy) = grid.cell_index(free.0, free.1);
         let k = self.params.kernel;
+        let shift = (fx - hx, fy - hy);
+        // The free window is the hit window moved by `shift` (at most a cell each way, as the
+        // free point lies one resolution step from the endpoint), so a margin of k + 1 around
+        // the hit cell holds both.
+        if shift.0.abs() <= 1
+            && shift.1.abs() <= 1
+            && grid.occ_threshold() == self.params.occ_threshold
+            && window_in_one_tile(hx, hy, k + 1)
+        {
+            let tile = grid.tile(hx, hy)?;
+            return self.search_bitmap(tile, e, (hx, hy), shift);
+        }
         if window_in_one_tile(hx, hy, k) && window_in_one_tile(fx, fy, k) {
             // Fast path: two tile look-ups for the whole window.
             let hit_tile = grid.tile(hx, hy)?;
@@ -118,6 +134,46 @@ impl BeamModel {
                 |x, y| grid.cell(x, y),
             )
         }
+    }
+
+    /// [`search_window`](Self::search_window) on one tile's occupancy bitmap: the window's
+    /// cells whose bit is set and whose cell moved by `shift` has its bit clear. The tile
+    /// holds every cell within `kernel + 1` of `(hx, hy)`.
+    #[inline(always)]
+    fn search_bitmap(
+        &self,
+        tile: &Tile,
+        e: (f64, f64),
+        (hx, hy): (i32, i32),
+        (sx, sy): (i32, i32),
+    ) -> Option<f64> {
+        let k = self.params.kernel;
+        let res = self.resolution;
+        let width: OccupancyRow = (1 << (2 * k + 1)) - 1;
+        // Bit 0 of a shifted row is window column −k.
+        let low = (hx - k) & (OccupancyRow::BITS as i32 - 1);
+        let mut best = f64::INFINITY;
+        for dy in -k..=k {
+            let occupied = (tile.occupied_row(hy + dy) >> low) & width;
+            if occupied == 0 {
+                continue;
+            }
+            let blocked = (tile.occupied_row(hy + dy + sy) >> (low + sx)) & width;
+            let mut valid = occupied & !blocked;
+            while valid != 0 {
+                let dx = valid.trailing_zeros() as i32 - k;
+                valid &= valid - 1;
+                let cell = tile.cell(hx + dx, hy + dy);
+                let inv_hits = 1.0 / cell.hits as f64;
+                let mx = (hx + dx) as f64 * res + 0.5 * res + cell.sum_dx as f64 * inv_hits;
+                let my = (hy + dy) as f64 * res + 0.5 * res + cell.sum_dy as f64 * inv_hits;
+                let d2 = (mx - e.0) * (mx - e.0) + (my - e.1) * (my - e.1);
+                if d2 < best {
+                    best = d2;
+                }
+            }
+        }
+        best.is_finite().then_some(best)
     }
 
     #[inline(always)]
@@ -226,7 +282,7 @@ mod tests {
     #[test]
     fn single_wall_point_distance_by_hand() {
         // One hit at (1.02, 0.01) seen from the origin; evaluate a beam ending at (1.0, 0.0).
-        let mut g = OccupancyGrid::new(0.05);
+        let mut g = OccupancyGrid::new(0.05, 0.25);
         g.trace_beam((0.0, 0.01), (1.02, 0.01), true);
         let laser = LaserGeometry::new(0.0, 0.1, 1, 0.0, 10.0, Pose2::IDENTITY).unwrap();
         let scan = PreparedScan::new(&laser, &[1.0], 10.0, 0, false);
@@ -243,11 +299,67 @@ mod tests {
         assert!((ev.log_likelihood + 0.01 / 0.075).abs() < 1e-12);
     }
 
+    /// The room mapped from a few poses into a grid occupied above `occ_threshold`, and a
+    /// scan of it.
+    fn mapped_room(occ_threshold: f32) -> (OccupancyGrid, PreparedScan) {
+        use crate::map_update::integrate_scan;
+        use crate::synthetic::{laser360, Room};
+        let room = Room::new();
+        let laser = laser360();
+        let mut grid = OccupancyGrid::new(0.05, occ_threshold);
+        for p in [
+            Pose2::new(3.0, 2.0, 0.0),
+            Pose2::new(3.5, 2.2, 0.5),
+            Pose2::new(2.5, 2.6, -0.4),
+            Pose2::new(1.5, 1.4, 2.0),
+        ] {
+            let scan = PreparedScan::new(&laser, &room.scan(&laser, &p), 8.0, 0, false);
+            integrate_scan(&mut grid, &scan, &p);
+        }
+        let truth = Pose2::new(3.1, 2.05, 0.2);
+        let scan = PreparedScan::new(&laser, &room.scan(&laser, &truth), 8.0, 0, false);
+        (grid, scan)
+    }
+
+    #[test]
+    fn the_bitmap_search_gives_what_reading_every_cell_gives() {
+        // The same scans in two grids: one keeps its bitmap at the model's threshold (the
+        // bitmap search), the other at another one (the model then reads every cell).
+        let (bitmap, scan) = mapped_room(0.25);
+        let (cells, _) = mapped_room(0.3);
+        for kernel in [0, 1, 2, 3] {
+            let m = BeamModel::new(
+                BeamModelParams {
+                    kernel,
+                    ..model().params().clone()
+                },
+                0.05,
+            );
+            let mut matched = 0;
+            for i in 0..400 {
+                let t = i as f64;
+                let pose = Pose2::new(
+                    3.1 + 0.3 * (t * 0.37).sin(),
+                    2.05 + 0.3 * (t * 0.53).cos(),
+                    0.2 + 0.2 * (t * 0.71).sin(),
+                );
+                let a = m.evaluate(&bitmap, &scan, &pose);
+                let b = m.evaluate(&cells, &scan, &pose);
+                assert_eq!(a, b, "kernel {kernel}, pose {pose:?}");
+                matched += a.matched;
+            }
+            assert!(
+                matched > 400 * 10,
+                "kernel {kernel}: {matched} beams matched"
+            );
+        }
+    }
+
     #[test]
     fn far_side_of_a_wall_is_rejected() {
         // A wall two cells thick seen from the left; a beam from the right that ends on it
         // must not match the left face, whose free check (one step back) is inside the wall.
-        let mut g = OccupancyGrid::new(0.05);
+        let mut g = OccupancyGrid::new(0.05, 0.25);
         for i in 0..20 {
             let y = -0.5 + i as f64 * 0.05;
             g.trace_beam((0.0, y), (1.001, y), true);

@@ -314,7 +314,7 @@ mod tests {
 
     #[test]
     fn resampled_children_share_their_parents_tiles() {
-        let mut grid = OccupancyGrid::new(0.05);
+        let mut grid = OccupancyGrid::new(0.05, 0.25);
         grid.trace_beam((0.0, 0.0), (2.0, 0.0), true);
         let particle = |x: f64| Particle {
             pose: Pose2::new(x, 0.0, 0.0),

@@ -121,7 +121,7 @@ mod tests {
     fn setup() -> (OccupancyGrid, BeamModel, MatcherParams, PreparedScan) {
         let room = Room::new();
         let laser = laser360();
-        let mut grid = OccupancyGrid::new(0.05);
+        let mut grid = OccupancyGrid::new(0.05, 0.25);
         for p in [
             Pose2::new(3.0, 2.0, 0.0),
             Pose2::new(3.5, 2.2, 0.5),

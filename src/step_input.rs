@@ -234,7 +234,7 @@ mod tests {
             pose: Pose2::IDENTITY,
             log_weight: 0.0,
             path_log_weight: 0.0,
-            grid: OccupancyGrid::new(0.05),
+            grid: OccupancyGrid::new(0.05, 0.25),
             path: ParticlePath::default(),
         }
     }
@@ -269,7 +269,7 @@ mod tests {
 
     #[test]
     fn tiles_after_a_scan_within_and_beyond_the_cell_range() {
-        let grid = OccupancyGrid::new(0.05);
+        let grid = OccupancyGrid::new(0.05, 0.25);
         // 2 m around the origin at 0.05 m: cells -40..40, tiles of 32 cells -2..1 in x and y.
         assert_eq!(tiles_after_scan(&grid, &Pose2::IDENTITY, 2.0), Some(16));
         let nan = Pose2::new(f64::NAN, 0.0, 0.0);

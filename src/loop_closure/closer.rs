@@ -154,7 +154,11 @@ impl LoopCloser {
 
     /// The map of every node's scan at `poses` (one per node).
     pub fn map_at(&self, poses: &[Pose2]) -> OccupancyGrid {
-        grid_of(self.params.resolution, self.nodes.iter().zip(poses))
+        grid_of(
+            self.params.resolution,
+            self.params.occ_threshold,
+            self.nodes.iter().zip(poses),
+        )
     }
 
     /// Adds the node of a processed scan; `pose` is the filter's best pose at it.

@@ -7,13 +7,14 @@ use crate::loop_closure::node::Node;
 use crate::map_update::integrate_scan;
 use crate::pose::Pose2;
 
-/// An occupancy grid of `resolution` metres with the scans of `nodes` written at `poses`
-/// (robot poses, map frame; one per node, in the same order).
+/// An occupancy grid of `resolution` metres (occupied above `occ_threshold`) with the scans
+/// of `nodes` written at `poses` (robot poses, map frame; one per node, in the same order).
 pub fn grid_of<'a>(
     resolution: f64,
+    occ_threshold: f32,
     nodes: impl IntoIterator<Item = (&'a Node, &'a Pose2)>,
 ) -> OccupancyGrid {
-    let mut grid = OccupancyGrid::new(resolution);
+    let mut grid = OccupancyGrid::new(resolution, occ_threshold);
     for (node, pose) in nodes {
         integrate_scan(&mut grid, &node.scan, &pose.compose(&node.laser_offset));
     }
@@ -51,7 +52,7 @@ impl Submap {
         pyramid_depth: usize,
         nodes: impl IntoIterator<Item = (&'a Node, &'a Pose2)>,
     ) -> Option<Self> {
-        let grid = grid_of(resolution, nodes);
+        let grid = grid_of(resolution, occ_threshold, nodes);
         let cells = occupied_cells(&grid, occ_threshold);
         if cells.is_empty() {
             return None;
