@@ -22,17 +22,14 @@ use crate::error::SlamError;
 use crate::grid::OccupancyGrid;
 use crate::laser::{LaserGeometry, PreparedScan};
 use crate::latency::OdometryDelay;
-use crate::likelihood::{BeamModel, BeamModelParams};
 use crate::loop_closure::{Closure, LoopCloser, LoopClosureParams, Node};
 use crate::map_update::integrate_scan;
-use crate::motion_model::OdometryMotionModel;
 use crate::particle::Particle;
 use crate::pool::worker_pool;
 use crate::pose::Pose2;
-use crate::proposal::{Proposal, ProposalOutcome, SampleGrid};
+use crate::proposal::{Proposal, ProposalOutcome};
 use crate::resampling::{apply_resampling, effective_sample_size, ResamplingPolicy};
 use crate::rng::Rng;
-use crate::scan_matcher::MatcherParams;
 use crate::smoother::{smooth, SmootherNoise};
 use crate::spread::pose_spread;
 use crate::step_input::{StepGuards, StepRecord};
@@ -75,47 +72,7 @@ impl SlamFilter {
             }
         }
         let (laser, max_usable_range) = fitted_laser(&config, &laser)?;
-        let model = BeamModel::new(
-            BeamModelParams {
-                kernel: config.kernel_size as i32,
-                score_sigma: config.score_sigma,
-                likelihood_sigma: config.likelihood_sigma,
-                unmatched_distance: config.unmatched_distance,
-                occ_threshold: config.occ_threshold as f32,
-            },
-            config.resolution,
-        );
-        let matcher = MatcherParams {
-            linear_step: config.linear_step,
-            angular_step: config.angular_step,
-            iterations: config.iterations,
-            min_score: config.min_score,
-            max_evaluations: 60 + 40 * config.iterations,
-        };
-        let motion = OdometryMotionModel {
-            alpha1: config.alpha1,
-            alpha2: config.alpha2,
-            alpha3: config.alpha3,
-            alpha4: config.alpha4,
-            min_std_xy: config.motion_min_std_xy,
-            min_std_theta: config.motion_min_std_theta,
-        };
-        let samples = SampleGrid::new(
-            config.sample_range_xy,
-            config.sample_step_xy,
-            config.sample_range_theta,
-            config.sample_step_theta,
-        );
-        let proposal = Proposal {
-            method: config.method,
-            model,
-            matcher,
-            motion,
-            samples,
-            fused_proposal: config.fused_proposal,
-            fused_weight: config.fused_weight,
-            observation_gain: config.observation_gain,
-        };
+        let proposal = Proposal::of(&config);
         let pool = worker_pool(config.threads)?;
         let particles = (0..config.particles)
             .map(|_| Particle {

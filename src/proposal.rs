@@ -12,9 +12,9 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use crate::config::Method;
+use crate::config::{Method, SlamConfig};
 use crate::laser::PreparedScan;
-use crate::likelihood::{evaluate_robot_pose, BeamEvaluation, BeamModel};
+use crate::likelihood::{evaluate_robot_pose, BeamEvaluation, BeamModel, BeamModelParams};
 use crate::motion_model::OdometryMotionModel;
 use crate::particle::Particle;
 use crate::pose::{wrap_angle, Pose2};
@@ -220,6 +220,48 @@ pub struct Proposal {
 }
 
 impl Proposal {
+    /// The proposal `config` describes: its method, beam model, matcher, motion model,
+    /// sample grid and the F1/F2 switches.
+    pub fn of(config: &SlamConfig) -> Self {
+        Self {
+            method: config.method,
+            model: BeamModel::new(
+                BeamModelParams {
+                    kernel: config.kernel_size as i32,
+                    score_sigma: config.score_sigma,
+                    likelihood_sigma: config.likelihood_sigma,
+                    unmatched_distance: config.unmatched_distance,
+                    occ_threshold: config.occ_threshold as f32,
+                },
+                config.resolution,
+            ),
+            matcher: MatcherParams {
+                linear_step: config.linear_step,
+                angular_step: config.angular_step,
+                iterations: config.iterations,
+                min_score: config.min_score,
+                max_evaluations: 60 + 40 * config.iterations,
+            },
+            motion: OdometryMotionModel {
+                alpha1: config.alpha1,
+                alpha2: config.alpha2,
+                alpha3: config.alpha3,
+                alpha4: config.alpha4,
+                min_std_xy: config.motion_min_std_xy,
+                min_std_theta: config.motion_min_std_theta,
+            },
+            samples: SampleGrid::new(
+                config.sample_range_xy,
+                config.sample_step_xy,
+                config.sample_range_theta,
+                config.sample_step_theta,
+            ),
+            fused_proposal: config.fused_proposal,
+            fused_weight: config.fused_weight,
+            observation_gain: config.observation_gain,
+        }
+    }
+
     /// The proposal of `particle` for the odometry motion `u`, with the laser at `offset` on
     /// the robot and `particles` particles in the filter (the tempering divides by it). Nothing
     /// changes; the only randomness is `rng`'s (the motion sample, then the fused draw).
