@@ -23,8 +23,24 @@ pub struct LookupGrid {
     origin: (f64, f64),
     width: usize,
     height: usize,
-    /// `levels[h][y * width + x]`; level 0 is the likelihood itself.
-    levels: Vec<Vec<f32>>,
+    /// The likelihood itself (level 0), `[y * width + x]`.
+    base: Vec<f32>,
+    /// Levels 1 to depth, `upper[h − 1][y * width + x]`: each value in 1/255 steps, rounded
+    /// up, so a level still bounds the one below from above (the search's bounds stay
+    /// bounds and its optimum is the same) at a quarter of the memory of `f32`.
+    upper: Vec<Vec<u8>>,
+}
+
+/// The step of the pyramid levels' values.
+const LEVEL_STEP: f32 = 1.0 / 255.0;
+
+/// `v` (0 to 1) in [`LEVEL_STEP`]s, rounded up: `quantised_up(v) as f32 * LEVEL_STEP >= v`.
+fn quantised_up(v: f32) -> u8 {
+    let mut q = (v * 255.0).ceil().clamp(0.0, 255.0) as u8;
+    while q < 255 && (q as f32) * LEVEL_STEP < v {
+        q += 1;
+    }
+    q
 }
 
 impl LookupGrid {
@@ -78,9 +94,9 @@ impl LookupGrid {
                 }
             }
         }
-        let mut levels = vec![base];
+        let mut upper = Vec::with_capacity(depth);
+        let mut below = base.clone();
         for h in 1..=depth {
-            let below = &levels[h - 1];
             let half = 1usize << (h - 1);
             // max over [x, x + 2^h) from two blocks of 2^(h-1) at x and x + 2^(h-1)
             let mut rows = vec![0f32; width * height];
@@ -107,14 +123,16 @@ impl LookupGrid {
                     level[y * width + x] = a.max(b);
                 }
             }
-            levels.push(level);
+            upper.push(level.iter().map(|&v| quantised_up(v)).collect());
+            below = level;
         }
         Self {
             resolution,
             origin,
             width,
             height,
-            levels,
+            base,
+            upper,
         }
     }
 
@@ -128,7 +146,11 @@ impl LookupGrid {
         if x < 0 || y < 0 || x as usize >= self.width || y as usize >= self.height {
             return 0.0;
         }
-        self.levels[level][y as usize * self.width + x as usize]
+        let i = y as usize * self.width + x as usize;
+        match level {
+            0 => self.base[i],
+            h => self.upper[h - 1][i] as f32 * LEVEL_STEP,
+        }
     }
 
     /// The cell a world point falls in.
@@ -234,7 +256,7 @@ impl<'a> Search<'a> {
         }
         let half = (window.linear / res).ceil() as i64;
         let mut depth = 0;
-        while (1i64 << depth) < 2 * half + 1 && depth + 1 < grid.levels.len() {
+        while (1i64 << depth) < 2 * half + 1 && depth < grid.upper.len() {
             depth += 1;
         }
         Self {
@@ -411,6 +433,21 @@ mod tests {
                 [px, py]
             })
             .collect()
+    }
+
+    #[test]
+    fn pyramid_values_are_rounded_up() {
+        for i in 0..=10_000 {
+            let v = i as f32 / 10_000.0;
+            let q = quantised_up(v);
+            assert!(q as f32 * LEVEL_STEP >= v, "{v} became {q}");
+            assert!(
+                q as f32 * LEVEL_STEP - v < 2.0 * LEVEL_STEP,
+                "{v} became {q}"
+            );
+        }
+        assert_eq!(quantised_up(0.0), 0);
+        assert_eq!(quantised_up(1.0), 255);
     }
 
     #[test]
