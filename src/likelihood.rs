@@ -136,6 +136,16 @@ impl BeamModel {
         }
     }
 
+    /// Squared distance (m²) from `e` to the mean hit point of `cell`, cell `(ix, iy)`.
+    #[inline(always)]
+    fn mean_hit_d2(&self, cell: &Cell, ix: i32, iy: i32, e: (f64, f64)) -> f64 {
+        let res = self.resolution;
+        let inv_hits = 1.0 / cell.hits as f64;
+        let mx = ix as f64 * res + 0.5 * res + cell.sum_dx as f64 * inv_hits;
+        let my = iy as f64 * res + 0.5 * res + cell.sum_dy as f64 * inv_hits;
+        (mx - e.0) * (mx - e.0) + (my - e.1) * (my - e.1)
+    }
+
     /// [`search_window`](Self::search_window) on one tile's occupancy bitmap: the window's
     /// cells whose bit is set and whose cell moved by `shift` has its bit clear. The tile
     /// holds every cell within `kernel + 1` of `(hx, hy)`.
@@ -148,7 +158,6 @@ impl BeamModel {
         (sx, sy): (i32, i32),
     ) -> Option<f64> {
         let k = self.params.kernel;
-        let res = self.resolution;
         let width: OccupancyRow = (1 << (2 * k + 1)) - 1;
         // Bit 0 of a shifted row is window column −k.
         let low = (hx - k) & (OccupancyRow::BITS as i32 - 1);
@@ -163,11 +172,7 @@ impl BeamModel {
             while valid != 0 {
                 let dx = valid.trailing_zeros() as i32 - k;
                 valid &= valid - 1;
-                let cell = tile.cell(hx + dx, hy + dy);
-                let inv_hits = 1.0 / cell.hits as f64;
-                let mx = (hx + dx) as f64 * res + 0.5 * res + cell.sum_dx as f64 * inv_hits;
-                let my = (hy + dy) as f64 * res + 0.5 * res + cell.sum_dy as f64 * inv_hits;
-                let d2 = (mx - e.0) * (mx - e.0) + (my - e.1) * (my - e.1);
+                let d2 = self.mean_hit_d2(tile.cell(hx + dx, hy + dy), hx + dx, hy + dy, e);
                 if d2 < best {
                     best = d2;
                 }
@@ -187,7 +192,6 @@ impl BeamModel {
     ) -> Option<f64> {
         let k = self.params.kernel;
         let thr = self.params.occ_threshold;
-        let res = self.resolution;
         let mut best = f64::INFINITY;
         for dy in -k..=k {
             for dx in -k..=k {
@@ -200,10 +204,7 @@ impl BeamModel {
                 if free_cell(fx + dx, fy + dy).is_some_and(|c| c.is_occupied(thr)) {
                     continue;
                 }
-                let inv_hits = 1.0 / cell.hits as f64;
-                let mx = (hx + dx) as f64 * res + 0.5 * res + cell.sum_dx as f64 * inv_hits;
-                let my = (hy + dy) as f64 * res + 0.5 * res + cell.sum_dy as f64 * inv_hits;
-                let d2 = (mx - e.0) * (mx - e.0) + (my - e.1) * (my - e.1);
+                let d2 = self.mean_hit_d2(cell, hx + dx, hy + dy, e);
                 if d2 < best {
                     best = d2;
                 }
