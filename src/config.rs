@@ -222,7 +222,7 @@ pub const MAX_PROPOSAL_SAMPLES: f64 = 4096.0;
 const MAX_PLAIN_INT: i128 = i32::MAX as i128;
 
 /// A field's value given by name, as a caller outside Rust has it (see [`SlamConfig::set`]).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ConfigValue {
     /// A flag.
     Bool(bool),

@@ -5,7 +5,7 @@
 //! meant to be generated from it or checked against it, not to list the fields again.
 
 /// What happened at the last step.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct StepDiagnostics {
     /// Whether the filter processed this scan (else the particles just followed odometry).
     pub processed: bool,

@@ -9,6 +9,8 @@ pub enum SlamError {
     Config(String),
     /// Invalid input to a step (`ValueError` in Python).
     Input(String),
+    /// A state file that cannot be loaded (`ValueError` in Python).
+    State(String),
 }
 
 impl SlamError {
@@ -20,6 +22,10 @@ impl SlamError {
     pub fn input(msg: impl Into<String>) -> Self {
         SlamError::Input(msg.into())
     }
+    /// A state file that is damaged, of another format version, or not a state file.
+    pub fn state(msg: impl Into<String>) -> Self {
+        SlamError::State(msg.into())
+    }
 }
 
 impl fmt::Display for SlamError {
@@ -27,6 +33,7 @@ impl fmt::Display for SlamError {
         match self {
             SlamError::Config(m) => write!(f, "invalid configuration: {m}"),
             SlamError::Input(m) => write!(f, "invalid input: {m}"),
+            SlamError::State(m) => f.write_str(m),
         }
     }
 }

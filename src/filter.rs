@@ -35,9 +35,14 @@ use crate::spread::pose_spread;
 use crate::step_input::{StepGuards, StepRecord};
 use crate::trajectory::{fill_steps, Between, ParticlePath};
 
+mod snapshot;
+
 /// The SLAM filter.
 pub struct SlamFilter {
     config: SlamConfig,
+    /// The laser geometry as the caller gave it (the constructor's, or the last step's).
+    given_laser: LaserGeometry,
+    /// The same, its range cut at `max_range`: what the steps use.
     laser: LaserGeometry,
     proposal: Proposal,
     max_usable_range: f64,
@@ -71,7 +76,8 @@ impl SlamFilter {
                 return Err(SlamError::config("initial_pose must be finite"));
             }
         }
-        let (laser, max_usable_range) = fitted_laser(&config, &laser)?;
+        let given_laser = laser;
+        let (laser, max_usable_range) = fitted_laser(&config, &given_laser)?;
         let proposal = Proposal::of(&config);
         let pool = worker_pool(config.threads)?;
         let particles = (0..config.particles)
@@ -93,6 +99,7 @@ impl SlamFilter {
         });
         Ok(Self {
             config,
+            given_laser,
             laser,
             proposal,
             max_usable_range,
@@ -116,6 +123,7 @@ impl SlamFilter {
     pub fn try_clone(&self) -> Result<Self, SlamError> {
         Ok(Self {
             config: self.config.clone(),
+            given_laser: self.given_laser.clone(),
             laser: self.laser.clone(),
             proposal: self.proposal.clone(),
             max_usable_range: self.max_usable_range,
@@ -141,6 +149,17 @@ impl SlamFilter {
     /// [`step_with_laser`](Self::step_with_laser) changed it), its range cut at `max_range`.
     pub fn laser(&self) -> &LaserGeometry {
         &self.laser
+    }
+
+    /// The laser geometry as the caller gave it: the constructor's, or the last
+    /// [`step_with_laser`](Self::step_with_laser)'s.
+    pub fn given_laser(&self) -> &LaserGeometry {
+        &self.given_laser
+    }
+
+    /// The map-frame pose of the first step, if the constructor was given one.
+    pub fn initial_pose(&self) -> Option<Pose2> {
+        self.initial_pose
     }
 
     /// The particles, in slot order.
@@ -253,10 +272,12 @@ impl SlamFilter {
         stamp: f64,
     ) -> Result<Pose2, SlamError> {
         let (fitted, usable) = fitted_laser(&self.config, laser)?;
+        let previous_given = std::mem::replace(&mut self.given_laser, laser.clone());
         let previous_laser = std::mem::replace(&mut self.laser, fitted);
         let previous_usable = std::mem::replace(&mut self.max_usable_range, usable);
         let result = self.step(ranges, odom, stamp);
         if result.is_err() {
+            self.given_laser = previous_given;
             self.laser = previous_laser;
             self.max_usable_range = previous_usable;
         }

@@ -14,6 +14,9 @@
 
 use std::sync::Arc;
 
+mod saved;
+pub use saved::SavedGrids;
+
 /// log2 of the tile side in cells.
 pub const TILE_BITS: i32 = 5;
 /// Tile side, cells.
@@ -30,7 +33,7 @@ pub const MAX_TILES: u64 = 1 << 22;
 pub const MAX_CELL_INDEX: f64 = (1u64 << 30) as f64;
 
 /// One grid cell's statistics.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 #[repr(C)]
 pub struct Cell {
     /// Beams that ended in this cell.

@@ -138,7 +138,7 @@ impl LaserGeometry {
 }
 
 /// A scan prepared once per step: what the likelihood, the matcher and the map update need.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct PreparedScan {
     /// Endpoints of the beams used by the likelihood (every `beam_skip+1`-th return within the
     /// usable range), laser frame, metres; `[x, y, dir_x, dir_y]` with the unit beam direction.

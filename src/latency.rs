@@ -15,7 +15,7 @@ use std::collections::VecDeque;
 use crate::pose::Pose2;
 
 /// Odometry at each scan's acquisition time, from the readings given with earlier scans.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct OdometryDelay {
     latency: f64,
     /// `(stamp s, odometry)` of recent readings, oldest first; the oldest is at or before the

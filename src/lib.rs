@@ -24,6 +24,9 @@
 //! - Output: [`trajectory`] (shared particle paths, the unprocessed steps filled in),
 //!   [`smoother`] (the output trajectory's least-squares smoothing) and [`spread`] (how far
 //!   apart the particles are).
+//! - Save and resume: [`state_file`] (the container: header, version, checksum); the filter's
+//!   snapshot is `filter::snapshot`, and the grids and paths keep their shared parts once
+//!   (`grid::SavedGrids`, `trajectory::SavedPaths`).
 //! - Tests and benchmarks only: `synthetic` (segment worlds with an exact ray caster; compiled
 //!   for the crate's tests and with the `synthetic` feature).
 
@@ -49,6 +52,7 @@ pub mod rng;
 pub mod scan_matcher;
 pub mod smoother;
 pub mod spread;
+pub mod state_file;
 pub mod step_input;
 #[cfg(any(test, feature = "synthetic"))]
 pub mod synthetic;

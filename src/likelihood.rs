@@ -20,7 +20,7 @@ use crate::laser::PreparedScan;
 use crate::pose::Pose2;
 
 /// Parameters of the beam-endpoint model.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct BeamModelParams {
     /// Half-width of the search window, cells (GMapping `kernelSize`).
     pub kernel: i32,
@@ -48,7 +48,7 @@ pub struct BeamEvaluation {
 const EXP_TABLE_SIZE: usize = 1024;
 
 /// The beam-endpoint model with its precomputed `exp` table.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct BeamModel {
     params: BeamModelParams,
     resolution: f64,

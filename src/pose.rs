@@ -18,7 +18,7 @@ pub fn wrap_angle(angle: f64) -> f64 {
 }
 
 /// A pose in the plane: position in metres, heading `theta` in radians (kept wrapped).
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Pose2 {
     /// Position x, metres.
     pub x: f64,

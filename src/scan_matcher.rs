@@ -8,7 +8,7 @@ use crate::likelihood::{evaluate_robot_pose, BeamEvaluation, BeamModel};
 use crate::pose::Pose2;
 
 /// Scan matcher parameters.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct MatcherParams {
     /// Initial translation step, metres (GMapping `lstep`).
     pub linear_step: f64,

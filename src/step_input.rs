@@ -13,7 +13,7 @@ use crate::pose::Pose2;
 use crate::proposal::ProposalOutcome;
 
 /// What the filter keeps of each step's input: its stamp and the odometry it used.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct StepRecord {
     /// Stamp, seconds.
     pub stamp: f64,

@@ -5,6 +5,9 @@ use std::sync::Arc;
 
 use crate::pose::Pose2;
 
+mod saved;
+pub use saved::SavedPaths;
+
 struct PathNode {
     pose: Pose2,
     step: usize,

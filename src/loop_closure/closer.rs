@@ -29,7 +29,7 @@ use crate::scan_matcher::{match_scan, MatcherParams};
 type SubmapMembers = Vec<(usize, Pose2)>;
 
 /// An accepted loop closure.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Closure {
     /// The older node's filter step.
     pub from_step: usize,
@@ -46,7 +46,7 @@ pub struct Closure {
 }
 
 /// A match waiting for a second one that agrees with it.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 struct Candidate {
     closure: Closure,
     from_node: usize,
@@ -67,7 +67,7 @@ impl Candidate {
 }
 
 /// What the loop closer did at the last step.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct StepCounts {
     /// Closures accepted.
     pub accepted: usize,
@@ -77,7 +77,7 @@ pub struct StepCounts {
 }
 
 /// The back end's state.
-#[derive(Clone)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct LoopCloser {
     params: LoopClosureParams,
     model: BeamModel,
@@ -97,7 +97,8 @@ pub struct LoopCloser {
     counts: StepCounts,
     total_rejected: usize,
     /// Submaps built lately, the most recently used last, with the nodes and poses they were
-    /// built from.
+    /// built from. A cache: not saved, as a submap built again is the same.
+    #[serde(skip)]
     submaps: Vec<(SubmapMembers, Arc<Submap>)>,
     /// Detection rests until this node (after an accepted closure).
     rest_until: usize,

@@ -7,7 +7,7 @@ use crate::pose::Pose2;
 pub const MAX_MATCH_POINTS: usize = 160;
 
 /// One processed scan.
-#[derive(Clone)]
+#[derive(Clone, serde::Serialize, serde::Deserialize)]
 pub struct Node {
     /// Index of the filter step that processed it.
     pub step: usize,

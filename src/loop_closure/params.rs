@@ -60,7 +60,7 @@ pub const LOOP_STD: (f64, f64) = (0.05, 0.02);
 pub const DETECTION_INTERVAL: usize = 2;
 
 /// The loop closure's settings taken from the filter configuration.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct LoopClosureParams {
     /// Map resolution, metres (submaps and the rebuilt map use the filter's).
     pub resolution: f64,

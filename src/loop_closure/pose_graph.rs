@@ -25,7 +25,7 @@ use nalgebra::{Matrix3, Vector3};
 use crate::pose::Pose2;
 
 /// One relative-pose constraint between two nodes.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Edge {
     /// The node the measurement is taken from.
     pub from: usize,

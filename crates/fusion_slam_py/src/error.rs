@@ -9,7 +9,9 @@ use sim2d::SimError;
 /// A refused configuration or step: `ValueError`.
 pub fn slam_err(e: SlamError) -> PyErr {
     match e {
-        SlamError::Config(_) | SlamError::Input(_) => PyValueError::new_err(e.to_string()),
+        SlamError::Config(_) | SlamError::Input(_) | SlamError::State(_) => {
+            PyValueError::new_err(e.to_string())
+        }
     }
 }
 
