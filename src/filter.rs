@@ -162,6 +162,14 @@ impl SlamFilter {
         self.initial_pose
     }
 
+    /// The stamp (s) and odometry pose of the last accepted step as they were given (before
+    /// the scan latency's look-back), `None` before the first step.
+    pub fn last_reading(&self) -> Option<(f64, Pose2)> {
+        self.delay
+            .last_reading()
+            .or_else(|| self.steps.last().map(|s| (s.stamp, s.odom)))
+    }
+
     /// The particles, in slot order.
     pub fn particles(&self) -> &[Particle] {
         &self.particles

@@ -32,6 +32,12 @@ impl OdometryDelay {
         }
     }
 
+    /// The last reading recorded, `(stamp s, odometry)`; `None` before the first one or
+    /// without a latency (readings then pass through unrecorded).
+    pub fn last_reading(&self) -> Option<(f64, Pose2)> {
+        self.history.back().copied()
+    }
+
     /// Records the reading `odom` taken at `stamp` (seconds, non-decreasing) and returns the
     /// odometry at `stamp − latency`.
     pub fn at_scan(&mut self, stamp: f64, odom: Pose2) -> Pose2 {

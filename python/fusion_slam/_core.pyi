@@ -62,7 +62,9 @@ def validate_laser(
 
 @final
 class Filter:
-    """The particle filter behind :class:`fusion_slam.FusionSlam`."""
+    """The particle filter behind :class:`fusion_slam.FusionSlam`. It may be shared between
+    threads: a step holds the filter's lock (with the GIL released) and every other method
+    waits for it, so a reader sees the state after the last finished step."""
 
     def __new__(
         cls,
@@ -75,6 +77,19 @@ class Filter:
     def __copy__(self) -> Filter:
         """An independent copy in the current state (its own worker pool)."""
     def __deepcopy__(self, memo: Any) -> Filter: ...
+    def save_state(self) -> bytes:
+        """The state as a state file's bytes (magic, format version, payload, CRC-32)."""
+    @staticmethod
+    def load_state(data: bytes, threads: int | None = None) -> Filter:
+        """The filter a state file holds; ValueError for a damaged file or another format
+        version. ``threads`` replaces the saved thread count."""
+    def config(self) -> dict[str, Any]:
+        """The configuration, as SlamConfig fields."""
+    def laser(self) -> tuple[float, float, int, float, float, float, float, float]:
+        """The laser as last given (the tuple of ``Filter``)."""
+    def initial_pose(self) -> tuple[float, float, float] | None: ...
+    def last_reading(self) -> tuple[float, tuple[float, float, float]] | None:
+        """(stamp s, odometry (x m, y m, theta rad)) of the last accepted step, as given."""
     def step(
         self,
         ranges: npt.NDArray[np.float64],

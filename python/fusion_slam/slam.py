@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import copy
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Literal, NamedTuple, get_args
 
 import numpy as np
@@ -184,6 +186,66 @@ class FusionSlam:
     def __deepcopy__(self, memo: dict[int, Any]) -> FusionSlam:
         return self.__copy__()
 
+    def save(self, path: str | os.PathLike[str]) -> None:
+        """Writes the filter's whole state to ``path`` (a state file, ``.fslam`` by
+        convention): the configuration, the laser, the particles with their maps, weights and
+        paths, the trajectory so far and the loop closer's graph. :meth:`load` gives back a
+        filter that goes on exactly as this one would, bit for bit, on any number of threads.
+
+        Saving does not change the filter. The file is written beside ``path`` and then renamed
+        over it, so an interrupted save leaves the previous file whole. The format is
+        versioned and checksummed (docs/PERSISTENCE.md).
+        """
+        target = Path(path)
+        data = self._core.save_state()
+        partial = target.with_name(f".{target.name}.partial-{os.getpid()}")
+        try:
+            partial.write_bytes(data)
+            os.replace(partial, target)
+        finally:
+            partial.unlink(missing_ok=True)
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str], *, threads: int | None = None) -> FusionSlam:
+        """The filter a state file holds (written by :meth:`save` or ``fusion-slam run
+        --save``).
+
+        Args:
+            path: the state file.
+            threads: worker threads from now on (0 = all cores), instead of the saved
+                ``config.threads``; the results do not depend on it.
+
+        Raises:
+            FileNotFoundError: there is no such file.
+            ValueError: the file is not a state file, is truncated or corrupted, or was
+                written by another format version; the message says which.
+        """
+        p = Path(path)
+        data = p.read_bytes()
+        try:
+            return cls._from_state(data, threads)
+        except ValueError as e:
+            raise ValueError(f"{p}: {e}") from None
+
+    @classmethod
+    def _from_state(cls, data: bytes, threads: int | None = None) -> FusionSlam:
+        if threads is not None:
+            SlamConfig(threads=threads)  # the thread count's own checks and message
+        core = _core.Filter.load_state(data, threads)
+        slam = object.__new__(cls)
+        angle_min, increment, count, range_min, range_max, x, y, yaw = core.laser()
+        slam._config = SlamConfig.from_dict(core.config())
+        slam._laser = LaserSpec(angle_min, increment, count, range_min, range_max, (x, y, yaw))
+        slam._core = core
+        init = core.initial_pose()
+        slam._initial_pose = Pose(*init) if init is not None else Pose(0.0, 0.0, 0.0)
+        return slam
+
+    def __reduce__(self) -> tuple[Any, tuple[bytes]]:
+        """Pickling goes through the state file's format: ``pickle.loads`` gives the filter
+        :meth:`load` would."""
+        return (_unpickle, (self._core.save_state(),))
+
     @property
     def config(self) -> SlamConfig:
         """The configuration."""
@@ -257,6 +319,16 @@ class FusionSlam:
         if new_laser is not None:
             self._laser = new_laser
         return Pose(x, y, th)
+
+    @property
+    def last_reading(self) -> tuple[float, Pose] | None:
+        """The stamp (seconds) and odometry pose of the last accepted :meth:`step`, as given;
+        ``None`` before the first. A run resumed from a state file starts from here: a later
+        stamp is required, and the odometry goes on from this pose."""
+        last = self._core.last_reading()
+        if last is None:
+            return None
+        return last[0], Pose(*last[1])
 
     @property
     def pose(self) -> Pose:
@@ -338,3 +410,8 @@ class FusionSlam:
             f"FusionSlam(method={self._config.method!r}, particles={self._config.particles}, "
             f"steps={self.steps}, processed={self.processed_scans})"
         )
+
+
+def _unpickle(data: bytes) -> FusionSlam:
+    """The filter of a pickled :class:`FusionSlam` (see :meth:`FusionSlam.__reduce__`)."""
+    return FusionSlam._from_state(data)

@@ -4,7 +4,8 @@ use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyDict, PyInt};
+use pyo3::types::{PyBool, PyBytes, PyDict, PyInt};
+use std::sync::Mutex;
 
 use fusion_slam::config::{self, ConfigValue, FieldKind, SlamConfig};
 use fusion_slam::diagnostics::{DiagnosticValue, StepDiagnostics};
@@ -166,25 +167,108 @@ type MapArrays<'py> = (
 type ParticleArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
 /// The particle filter (see `fusion_slam.FusionSlam`, which wraps it).
-#[pyclass(name = "Filter", module = "fusion_slam._core")]
+///
+/// The filter sits behind a mutex, so the object can be shared between threads: a step holds
+/// it for its whole run (with the GIL released), and every other call waits for it, also
+/// without the GIL, so a reader never sees a step half done and never raises. Two threads
+/// stepping one filter are serialised in the order they get the lock.
+#[pyclass(name = "Filter", module = "fusion_slam._core", frozen)]
 pub struct PyFilter {
-    inner: SlamFilter,
+    inner: Mutex<SlamFilter>,
+}
+
+impl PyFilter {
+    fn of(filter: SlamFilter) -> Self {
+        Self {
+            inner: Mutex::new(filter),
+        }
+    }
+
+    /// Runs `f` on the filter once the lock is free, waiting without the GIL. A panic inside
+    /// `f` is caught before the guard is dropped, so the lock is never poisoned by it.
+    fn with<T: Send>(
+        &self,
+        py: Python<'_>,
+        f: impl FnOnce(&mut SlamFilter) -> PyResult<T> + Send,
+    ) -> PyResult<T> {
+        py.detach(|| {
+            let mut filter = self.inner.lock().unwrap_or_else(|e| e.into_inner());
+            guarded(|| f(&mut filter))
+        })
+    }
 }
 
 #[pymethods]
 impl PyFilter {
     /// An independent copy in the current state (`copy.copy` and `copy.deepcopy`).
-    fn __copy__(&self) -> PyResult<Self> {
-        guarded(|| {
-            Ok(Self {
-                inner: self.inner.try_clone().map_err(slam_err)?,
-            })
+    fn __copy__(&self, py: Python<'_>) -> PyResult<Self> {
+        self.with(py, |f| f.try_clone().map(Self::of).map_err(slam_err))
+    }
+
+    fn __deepcopy__(&self, py: Python<'_>, memo: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let _ = memo; // nothing inside refers to Python objects
+        self.__copy__(py)
+    }
+
+    /// The filter's state as a state file's bytes (the filter is not changed).
+    fn save_state<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let bytes = self.with(py, |f| Ok(f.save_state()))?;
+        Ok(PyBytes::new(py, &bytes))
+    }
+
+    /// The filter a state file's bytes hold; `threads` replaces the saved thread count.
+    #[staticmethod]
+    #[pyo3(signature = (data, threads=None))]
+    fn load_state(py: Python<'_>, data: &[u8], threads: Option<usize>) -> PyResult<Self> {
+        py.detach(|| guarded(|| SlamFilter::load_state(data, threads).map_err(slam_err)))
+            .map(Self::of)
+    }
+
+    /// The configuration as a dict of SlamConfig fields.
+    fn config<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let values = self.with(py, |f| {
+            Ok(config::FIELDS
+                .iter()
+                .map(|field| (field.name, field.value_in(f.config())))
+                .collect::<Vec<_>>())
+        })?;
+        let out = PyDict::new(py);
+        for (name, value) in values {
+            out.set_item(name, py_value(py, value)?)?;
+        }
+        Ok(out)
+    }
+
+    /// The laser as last given: the tuple of `new`.
+    fn laser(&self, py: Python<'_>) -> PyResult<LaserTuple> {
+        self.with(py, |f| {
+            let l = f.given_laser();
+            let o = l.offset;
+            Ok((
+                l.angle_min,
+                l.angle_increment,
+                l.count(),
+                l.range_min,
+                l.range_max,
+                o.x,
+                o.y,
+                o.theta,
+            ))
         })
     }
 
-    fn __deepcopy__(&self, memo: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let _ = memo; // nothing inside refers to Python objects
-        self.__copy__()
+    /// (stamp s, (x m, y m, theta rad)) of the last accepted step's odometry as given, `None`
+    /// before the first step.
+    #[allow(clippy::type_complexity)]
+    fn last_reading(&self, py: Python<'_>) -> PyResult<Option<(f64, (f64, f64, f64))>> {
+        self.with(py, |f| {
+            Ok(f.last_reading().map(|(t, p)| (t, pose_tuple(p))))
+        })
+    }
+
+    /// The map-frame pose of the first step, if the filter was made with one.
+    fn initial_pose(&self, py: Python<'_>) -> PyResult<Option<(f64, f64, f64)>> {
+        self.with(py, |f| Ok(f.initial_pose().map(pose_tuple)))
     }
 
     /// config: dict of SlamConfig fields; laser: (angle_min rad, angle_increment rad, count,
@@ -202,7 +286,7 @@ impl PyFilter {
             let geometry = laser_geometry(laser).map_err(slam_err)?;
             let initial = initial_pose.map(|(x, y, t)| Pose2::new(x, y, t));
             let inner = SlamFilter::new(config, geometry, initial).map_err(slam_err)?;
-            Ok(Self { inner })
+            Ok(Self::of(inner))
         })
     }
 
@@ -212,7 +296,7 @@ impl PyFilter {
     /// becomes the filter's for the steps after it, and a refused step keeps the old one.
     #[pyo3(signature = (ranges, odom, stamp, laser=None))]
     fn step(
-        &mut self,
+        &self,
         py: Python<'_>,
         ranges: PyReadonlyArray1<'_, f64>,
         odom: (f64, f64, f64),
@@ -221,17 +305,14 @@ impl PyFilter {
     ) -> PyResult<(f64, f64, f64)> {
         let ranges: Vec<f64> = ranges.as_array().iter().copied().collect();
         let odom = odometry_pose(odom);
-        let inner = &mut self.inner;
-        py.detach(|| {
-            guarded(|| match laser {
-                None => inner.step(&ranges, odom, stamp).map_err(slam_err),
-                Some(laser) => {
-                    let geometry = laser_geometry(laser).map_err(slam_err)?;
-                    inner
-                        .step_with_laser(&geometry, &ranges, odom, stamp)
-                        .map_err(slam_err)
-                }
-            })
+        self.with(py, |inner| match laser {
+            None => inner.step(&ranges, odom, stamp).map_err(slam_err),
+            Some(laser) => {
+                let geometry = laser_geometry(laser).map_err(slam_err)?;
+                inner
+                    .step_with_laser(&geometry, &ranges, odom, stamp)
+                    .map_err(slam_err)
+            }
         })
         .map(pose_tuple)
     }
@@ -240,6 +321,7 @@ impl PyFilter {
     /// finite odometry and stamp, non-decreasing stamps, and a map that stays within bounds.
     fn validate_step(
         &self,
+        py: Python<'_>,
         ranges: PyReadonlyArray1<'_, f64>,
         odom: (f64, f64, f64),
         stamp: f64,
@@ -250,10 +332,8 @@ impl PyFilter {
             y: odom.1,
             theta: odom.2,
         };
-        guarded(|| {
-            self.inner
-                .validate_step(&ranges, &o, stamp)
-                .map_err(slam_err)
+        self.with(py, |f| {
+            f.validate_step(&ranges, &o, stamp).map_err(slam_err)
         })
     }
 
@@ -276,17 +356,17 @@ impl PyFilter {
                 )))
             }
         };
-        let i = match particle {
-            None => self.inner.best_index(),
-            Some(i) if i < self.inner.particles().len() => i,
-            Some(i) => {
-                return Err(PyValueError::new_err(format!(
-                    "particle index {i} out of range"
-                )))
-            }
-        };
-        let arr = guarded(|| {
-            let traj = self.inner.trajectory_of(i, between);
+        let arr = self.with(py, |f| {
+            let i = match particle {
+                None => f.best_index(),
+                Some(i) if i < f.particles().len() => i,
+                Some(i) => {
+                    return Err(PyValueError::new_err(format!(
+                        "particle index {i} out of range"
+                    )))
+                }
+            };
+            let traj = f.trajectory_of(i, between);
             let mut flat = Vec::with_capacity(traj.len() * 4);
             for (s, p) in &traj {
                 flat.extend_from_slice(&[*s, p.x, p.y, p.theta]);
@@ -299,10 +379,10 @@ impl PyFilter {
     /// Best particle's map: (ros int8 (h, w), probabilities float32 (h, w), resolution m,
     /// origin_x m, origin_y m), row 0 at the lowest y. Empty arrays before the first scan.
     fn map<'py>(&self, py: Python<'py>) -> PyResult<MapArrays<'py>> {
-        let (ros, prob, res, x0, y0) = guarded(|| {
-            let grid = self.inner.best_grid();
+        let (ros, prob, res, x0, y0) = self.with(py, |f| {
+            let grid = f.best_grid();
             let res = grid.resolution();
-            let thr = self.inner.config().occ_threshold as f32;
+            let thr = f.config().occ_threshold as f32;
             Ok(match grid.visited_bounds() {
                 None => (Array2::zeros((0, 0)), Array2::zeros((0, 0)), res, 0.0, 0.0),
                 Some(rect) => {
@@ -324,80 +404,82 @@ impl PyFilter {
 
     /// (poses (n, 3) at the last step, normalised weights (n,)).
     fn particles<'py>(&self, py: Python<'py>) -> PyResult<ParticleArrays<'py>> {
-        let (poses, weights) = guarded(|| {
-            let n = self.inner.particles().len();
+        let (poses, weights) = self.with(py, |f| {
+            let n = f.particles().len();
             let mut flat = Vec::with_capacity(n * 3);
             for i in 0..n {
-                let p = self.inner.particle_pose_now(i);
+                let p = f.particle_pose_now(i);
                 flat.extend_from_slice(&[p.x, p.y, p.theta]);
             }
             let poses = Array2::from_shape_vec((n, 3), flat).expect("shape");
-            Ok((poses, self.inner.weights()))
+            Ok((poses, f.weights()))
         })?;
         Ok((poses.into_pyarray(py), PyArray1::from_vec(py, weights)))
     }
 
     /// Diagnostics of the last step as a dict.
     fn diagnostics<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (fields, best) = self.with(py, |f| Ok((f.diagnostics().fields(), f.best_index())))?;
         let out = PyDict::new(py);
-        for (name, value) in self.inner.diagnostics().fields() {
+        for (name, value) in fields {
             match value {
                 DiagnosticValue::Flag(b) => out.set_item(name, b)?,
                 DiagnosticValue::Count(n) => out.set_item(name, n)?,
                 DiagnosticValue::Real(x) => out.set_item(name, x)?,
             }
         }
-        out.set_item("best_particle", self.inner.best_index())?;
+        out.set_item("best_particle", best)?;
         Ok(out)
     }
 
     /// The best particle's pose now (x m, y m, theta rad), `None` before the first step.
-    fn current_pose(&self) -> Option<(f64, f64, f64)> {
-        if self.inner.step_count() == 0 {
-            return None;
-        }
-        let p = self.inner.particle_pose_now(self.inner.best_index());
-        Some((p.x, p.y, p.theta))
+    fn current_pose(&self, py: Python<'_>) -> PyResult<Option<(f64, f64, f64)>> {
+        self.with(py, |f| {
+            Ok((f.step_count() > 0).then(|| pose_tuple(f.particle_pose_now(f.best_index()))))
+        })
     }
 
     /// The accepted loop closures: (from_step, to_step, from_stamp s, to_stamp s,
     /// (x m, y m, theta rad) of the newer pose seen from the older, score).
     #[allow(clippy::type_complexity)]
-    fn loop_closures(&self) -> Vec<(usize, usize, f64, f64, (f64, f64, f64), f64)> {
-        self.inner
-            .loop_closures()
-            .iter()
-            .map(|c| {
-                let r = c.relative;
-                (
-                    c.from_step,
-                    c.to_step,
-                    c.from_stamp,
-                    c.to_stamp,
-                    (r.x, r.y, r.theta),
-                    c.score,
-                )
-            })
-            .collect()
+    fn loop_closures(
+        &self,
+        py: Python<'_>,
+    ) -> PyResult<Vec<(usize, usize, f64, f64, (f64, f64, f64), f64)>> {
+        self.with(py, |f| {
+            Ok(f.loop_closures()
+                .iter()
+                .map(|c| {
+                    (
+                        c.from_step,
+                        c.to_step,
+                        c.from_stamp,
+                        c.to_stamp,
+                        pose_tuple(c.relative),
+                        c.score,
+                    )
+                })
+                .collect())
+        })
     }
 
     /// Loop-closure candidates rejected so far.
-    fn loop_rejections(&self) -> usize {
-        self.inner.loop_rejections()
+    fn loop_rejections(&self, py: Python<'_>) -> PyResult<usize> {
+        self.with(py, |f| Ok(f.loop_rejections()))
     }
 
     /// Bytes of map memory over all particles, shared tiles counted once.
-    fn map_memory_bytes(&self) -> usize {
-        self.inner.map_memory_bytes()
+    fn map_memory_bytes(&self, py: Python<'_>) -> PyResult<usize> {
+        self.with(py, |f| Ok(f.map_memory_bytes()))
     }
 
     #[getter]
-    fn step_count(&self) -> usize {
-        self.inner.step_count()
+    fn step_count(&self, py: Python<'_>) -> PyResult<usize> {
+        self.with(py, |f| Ok(f.step_count()))
     }
 
     #[getter]
-    fn processed_count(&self) -> u64 {
-        self.inner.processed_count()
+    fn processed_count(&self, py: Python<'_>) -> PyResult<u64> {
+        self.with(py, |f| Ok(f.processed_count()))
     }
 }

@@ -34,6 +34,22 @@ def add_parser(commands: Any) -> None:
     run.add_argument("input", metavar="INPUT", help=input_help())
     add_method_option(run)
     add_run_options(run, particles_default=None, takes_input=True)
+    state = run.add_argument_group("save and resume")
+    state.add_argument(
+        "--save",
+        metavar="STATE.fslam",
+        help="write the filter's whole state here at the end (maps, particles, trajectory, "
+        "loop-closure graph), to go on later with --resume",
+    )
+    state.add_argument(
+        "--resume",
+        metavar="STATE.fslam",
+        help="go on from a saved state with INPUT's scans: the saved filter keeps its "
+        "configuration (--method, --particles, --config, --set and --scan-latency are "
+        "refused; --threads may change); a new recording's clock and odometry are moved to "
+        "start where the filter left off. The outputs cover INPUT's scans; the map is the "
+        "whole map",
+    )
     run.set_defaults(handler=command)
 
 
@@ -50,7 +66,12 @@ def command(args: argparse.Namespace) -> int:
     note = Notes(not progress_wanted(args))
     note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
     result = run_pipeline(
-        args.input, method=args.method, relations=args.relations, **pipeline_kwargs(args)
+        args.input,
+        method=args.method,
+        relations=args.relations,
+        resume=args.resume,
+        save=args.save,
+        **pipeline_kwargs(args),
     )
     out = Path(args.out)
     _, write_error = write_before_printing(result, out, figure=not args.no_figure)
@@ -58,4 +79,6 @@ def command(args: argparse.Namespace) -> int:
     if write_error is not None:
         raise write_error
     print(f"outputs in {out}")
+    if args.save:
+        print(f"state saved to {args.save}")
     return 0

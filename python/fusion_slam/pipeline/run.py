@@ -29,6 +29,7 @@ from fusion_slam.pipeline.metrics import (
     odometry_from,
     overlapping_relations,
 )
+from fusion_slam.pipeline.resume import continuation
 from fusion_slam.pipeline.sources import Source, open_source
 from fusion_slam.slam import FusionSlam, LoopClosure
 
@@ -36,6 +37,7 @@ __all__ = [
     "PipelineResult",
     "run_pipeline",
     "run_filter",
+    "load_state",
     "load_relations",
     "peak_rss_mb",
     "resolve_scan_latency",
@@ -179,25 +181,38 @@ def resolve_scan_latency(
 
 
 def run_filter(
-    source: Source, config: SlamConfig, *, progress: bool = False, label: str | None = None
+    source: Source,
+    config: SlamConfig,
+    *,
+    progress: bool = False,
+    label: str | None = None,
+    slam: FusionSlam | None = None,
 ) -> tuple[FusionSlam, DiagnosticsLog, float]:
-    """Feed every scan of ``source`` to a new filter.
+    """Feed every scan of ``source`` to a new filter, or to ``slam`` (a resumed one).
 
     The filter gets the stamps made non-decreasing (:func:`~fusion_slam.io.carmen.
-    monotone_stamps`); it starts at the first true pose when the source has ground truth, else
-    at the first odometry pose.
+    monotone_stamps`); a new one starts at the first true pose when the source has ground
+    truth, else at the first odometry pose. A resumed one gets the stamps and odometry moved
+    onto its own clock and frame where they do not go on from its last step
+    (:mod:`~fusion_slam.pipeline.resume`), with a warning saying so.
 
     Returns:
         ``(slam, diagnostics, wall_time_s)``.
     """
     from tqdm import tqdm
 
-    initial = tuple(source.truth[0]) if source.truth is not None else None
-    try:
-        slam = FusionSlam(config, source.laser, initial_pose=initial)
-    except ValueError as exc:
-        raise InputError(f"{source.name}: {exc}") from None
+    if slam is None:
+        initial = tuple(source.truth[0]) if source.truth is not None else None
+        try:
+            slam = FusionSlam(config, source.laser, initial_pose=initial)
+        except ValueError as exc:
+            raise InputError(f"{source.name}: {exc}") from None
     stamps = monotone_stamps(source.stamps)
+    onto = continuation(slam, float(stamps[0]), source.scans[0].odom) if source.scans else None
+    if onto is not None:
+        stamps = onto.stamps(stamps)
+        for note in onto.notes():
+            warnings.warn(f"{source.name}: {note}", stacklevel=2)
     log = DiagnosticsLog()
     bar = tqdm(
         total=len(source.scans),
@@ -211,7 +226,8 @@ def run_filter(
     with bar:
         for i, (scan, stamp) in enumerate(zip(source.scans, stamps, strict=True)):
             try:
-                slam.step(scan.ranges, scan.odom, float(stamp), laser=scan.laser)
+                odom = scan.odom if onto is None else onto.odometry(scan.odom)
+                slam.step(scan.ranges, odom, float(stamp), laser=scan.laser)
             except ValueError as exc:
                 raise InputError(f"{source.name}: scan {i} (stamp {stamp:.3f} s): {exc}") from None
             log.append(slam.diagnostics())
@@ -221,6 +237,39 @@ def run_filter(
         bar.update(len(source.scans) - bar.n)
     wall = time.perf_counter() - start
     return slam, log, wall
+
+
+def load_state(path: str | os.PathLike[str], threads: int | None = None) -> FusionSlam:
+    """:meth:`FusionSlam.load`, turning every problem into :class:`InputError`."""
+    try:
+        return FusionSlam.load(path, threads=threads)
+    except FileNotFoundError:
+        raise InputError(f"state file not found: {path}") from None
+    except OSError as exc:
+        raise InputError(f"cannot read the state file {path}: {exc}") from None
+    except ValueError as exc:
+        raise InputError(str(exc)) from None
+
+
+def _refuse_with_resume(**given: object) -> None:
+    """A resumed filter keeps its configuration: options that would change it are refused."""
+    names = {
+        "method": "--method",
+        "particles": "--particles",
+        "config_file": "--config",
+        "overrides": "--set / --loop-closure",
+        "scan_latency": "--scan-latency",
+    }
+    clash = [
+        names[k]
+        for k, v in given.items()
+        if v is not None and not (k == "scan_latency" and v == "auto")
+    ]
+    if clash:
+        raise InputError(
+            f"--resume goes on with the saved filter's own configuration; drop {', '.join(clash)} "
+            "(only --threads may change), or start a new run without --resume"
+        )
 
 
 def run_pipeline(
@@ -248,6 +297,8 @@ def run_pipeline(
     laser_upside_down: bool | None = None,
     scan_latency: float | str = "auto",
     progress: bool = False,
+    resume: str | os.PathLike[str] | None = None,
+    save: str | os.PathLike[str] | None = None,
 ) -> PipelineResult:
     """Run SLAM over an input and score it against whatever ground truth it has.
 
@@ -281,11 +332,28 @@ def run_pipeline(
             (the config file's value if it has one, else :func:`resolve_scan_latency`); an
             ``overrides`` entry wins over both. The run's ``config.scan_latency``.
         progress: show a progress bar (tqdm, on stderr).
+        resume: a state file (:meth:`FusionSlam.save`) to go on from: its filter, with its
+            own configuration, takes the input's scans after its own. ``method``,
+            ``particles``, ``config_file``, ``overrides`` and ``scan_latency`` must then be
+            left unset; ``threads`` may change. The result's poses are the input's scans'
+            only; the map is the whole map.
+        save: write the filter's state here at the end (a state file).
 
     Raises:
         InputError: any user mistake (missing file, wrong format, bad parameter, unknown
             world, relations outside the log).
     """
+    resumed = None
+    if resume is not None:
+        _refuse_with_resume(
+            method=method,
+            particles=particles,
+            config_file=config_file,
+            overrides=overrides,
+            scan_latency=scan_latency,
+        )
+        resumed = load_state(resume, threads)
+        method = resumed.config.method
     # the file is read once: the configuration and the latency rule must see the same file
     config, contents = build_config_with_file(
         config_file=config_file,
@@ -316,22 +384,31 @@ def run_pipeline(
         )
     if relations is not None:
         overlapping_relations(relations, source.stamps)  # fail before the long part
-    if overrides and "scan_latency" in overrides:  # overrides win over everything
-        scan_latency = config.scan_latency
-    latency, latency_estimate = resolve_scan_latency(
-        source,
-        config,
-        scan_latency,
-        config_gives_it=contents is not None
-        and contents[0] == "slam"
-        and "scan_latency" in contents[1],
-    )
-    try:
-        config = config.replace(scan_latency=latency)
-    except ValueError as exc:
-        raise InputError(str(exc)) from None
-    slam, log, wall = run_filter(source, config, progress=progress, label=label)
-    poses = np.ascontiguousarray(slam.trajectory()[:, 1:4])
+    if resumed is not None:
+        config, latency_estimate = resumed.config, None
+    else:
+        if overrides and "scan_latency" in overrides:  # overrides win over everything
+            scan_latency = config.scan_latency
+        latency, latency_estimate = resolve_scan_latency(
+            source,
+            config,
+            scan_latency,
+            config_gives_it=contents is not None
+            and contents[0] == "slam"
+            and "scan_latency" in contents[1],
+        )
+        try:
+            config = config.replace(scan_latency=latency)
+        except ValueError as exc:
+            raise InputError(str(exc)) from None
+    earlier_steps = 0 if resumed is None else resumed.steps
+    slam, log, wall = run_filter(source, config, progress=progress, label=label, slam=resumed)
+    if save is not None:
+        try:
+            slam.save(save)
+        except OSError as exc:
+            raise InputError(f"cannot write the state file {save}: {exc}") from None
+    poses = np.ascontiguousarray(slam.trajectory()[earlier_steps:, 1:4])
     start = source.truth[0] if source.truth is not None else source.scan_odometry[0]
     odometry = odometry_from(start, source.scan_odometry)
     metrics, odometry_metrics = (
