@@ -121,6 +121,9 @@ pub struct SlamConfig {
     /// The scan was taken this many seconds before its stamp: odometry is interpolated at
     /// `stamp − scan_latency` (see [`crate::latency`]).
     pub scan_latency: f64,
+    /// The farthest the odometry may move in one step, metres (0: no limit); a step that
+    /// moves farther is refused (see [`crate::step_input`]).
+    pub max_odometry_jump: f64,
     /// Trajectory smoother: standard deviation of a processed pose's x and y, metres.
     pub smoother_pose_std_xy: f64,
     /// ... of a processed pose's heading, radians.
@@ -187,6 +190,7 @@ impl Default for SlamConfig {
             fused_weight: true,
             fused_resampling: true,
             scan_latency: 0.0,
+            max_odometry_jump: 5.0,
             smoother_pose_std_xy: 0.01,
             smoother_pose_std_theta: 0.005,
             smoother_odom_std_xy: 0.01,
@@ -211,9 +215,10 @@ pub const MAX_THREADS: usize = 1024;
 pub const MAX_ITERATIONS: usize = 40;
 /// The widest likelihood window, in cells each side of the endpoint.
 pub const MAX_KERNEL_SIZE: u32 = 16;
-/// The finest map resolution, metres: a laser's range precision is millimetres at best, and
-/// at 0.1 mm the map's tile limit spans about 6.5 m, so one scan of a room would exceed it.
-pub const MIN_RESOLUTION: f64 = 1e-4;
+/// The finest map resolution, metres: a laser's range precision is a centimetre or so (LDS-01
+/// ±1.5 cm, Hokuyo UTM ±3 cm, SICK LMS ±1.5 cm), and at 1 mm the map's tile limit spans
+/// about 65 m, so a room's scans fit where at 0.1 mm (6.5 m) one scan would not.
+pub const MIN_RESOLUTION: f64 = 1e-3;
 /// The longest scan latency, seconds (the odometry of that long is kept for interpolation).
 pub const MAX_SCAN_LATENCY_S: f64 = 60.0;
 /// The most poses of the fused proposal's sample grid.
@@ -383,6 +388,7 @@ pub const FIELDS: &[Field] = &[
             unit: "s"
         }
     ),
+    field!(max_odometry_jump, Float, Bounds::NonNegative),
     field!(smoother_pose_std_xy, Float, Bounds::Positive),
     field!(smoother_pose_std_theta, Float, Bounds::Positive),
     field!(smoother_odom_std_xy, Float, Bounds::Positive),
@@ -543,7 +549,7 @@ fn check_number(name: &str, bounds: Bounds, v: f64) -> Result<(), SlamError> {
         Bounds::Positive if v <= 0.0 => fail("> 0".into()),
         Bounds::MapResolution if v <= 0.0 => fail("> 0".into()),
         Bounds::MapResolution if v < MIN_RESOLUTION => Err(SlamError::config(format!(
-            "{name} must be at least {MIN_RESOLUTION} m (0.1 mm), got {} m: cells that fine \
+            "{name} must be at least {MIN_RESOLUTION} m (1 mm), got {} m: cells that fine \
              resolve nothing a laser measures, and the map's tile limit would be reached within \
              metres",
             Shown(v)
@@ -581,8 +587,14 @@ impl SlamConfig {
             * k(self.sample_range_theta, self.sample_step_theta);
         if samples.is_nan() || samples > MAX_PROPOSAL_SAMPLES {
             return Err(SlamError::config(format!(
-                "the fused proposal grid has {samples} poses; at most {MAX_PROPOSAL_SAMPLES} \
-                 are allowed"
+                "sample_range_xy = {} m with sample_step_xy = {} m and sample_range_theta = {} \
+                 rad with sample_step_theta = {} rad give a fused proposal grid of {samples} \
+                 poses; at most {MAX_PROPOSAL_SAMPLES} are allowed: raise the steps or lower \
+                 the ranges",
+                Shown(self.sample_range_xy),
+                Shown(self.sample_step_xy),
+                Shown(self.sample_range_theta),
+                Shown(self.sample_step_theta),
             )));
         }
         Ok(())
@@ -602,6 +614,7 @@ mod tests {
         };
         let err = c.validate().unwrap_err().to_string();
         assert!(err.contains("fused proposal grid"), "{err}");
+        assert!(err.contains("sample_step_xy = 1e-300 m"), "{err}");
         assert!(SlamConfig::default().validate().is_ok());
     }
 
@@ -611,13 +624,10 @@ mod tests {
             resolution: r,
             ..SlamConfig::default()
         };
-        let err = c(1e-6).validate().unwrap_err().to_string();
-        assert!(
-            err.contains("resolution must be at least 0.0001 m"),
-            "{err}"
-        );
+        let err = c(1e-4).validate().unwrap_err().to_string();
+        assert!(err.contains("resolution must be at least 0.001 m"), "{err}");
         assert!(c(MIN_RESOLUTION).validate().is_ok());
-        assert!(c(0.001).validate().is_ok());
+        assert!(c(0.01).validate().is_ok());
     }
 
     #[test]

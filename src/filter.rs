@@ -18,8 +18,8 @@ use rayon::prelude::*;
 
 use crate::config::SlamConfig;
 use crate::diagnostics::StepDiagnostics;
-use crate::error::SlamError;
-use crate::grid::OccupancyGrid;
+use crate::error::{Shown, SlamError};
+use crate::grid::{CellRect, OccupancyGrid};
 use crate::laser::{LaserGeometry, PreparedScan};
 use crate::latency::OdometryDelay;
 use crate::loop_closure::{Closure, LoopCloser, LoopClosureParams, Node};
@@ -248,6 +248,7 @@ impl SlamFilter {
         StepGuards {
             laser: &self.laser,
             resolution: self.config.resolution,
+            max_odometry_jump: self.config.max_odometry_jump,
             previous: self.steps.last(),
             last_processed: self.last_processed,
             initial_pose: self.initial_pose,
@@ -545,7 +546,37 @@ impl SlamFilter {
     pub fn best_grid(&self) -> &OccupancyGrid {
         &self.particles[self.best_index()].grid
     }
+
+    /// The cells of the best particle's map a dense copy covers (its observed bounds),
+    /// `None` before the first scan; refused above [`MAX_MAP_CELLS`].
+    pub fn best_map_rect(&self) -> Result<Option<CellRect>, SlamError> {
+        let grid = self.best_grid();
+        let Some(rect) = grid.visited_bounds() else {
+            return Ok(None);
+        };
+        let cells = rect.width() as u64 * rect.height() as u64;
+        if cells > MAX_MAP_CELLS as u64 {
+            let res = grid.resolution();
+            return Err(SlamError::input(format!(
+                "the map spans {} × {} cells ({:.0} m × {:.0} m at {} m), {cells} cells, above \
+                 the limit of {MAX_MAP_CELLS} for a dense map (its {} MB); bounds that wide \
+                 come from an odometry jump or a bad range reading, or ask for a coarser \
+                 resolution",
+                rect.width(),
+                rect.height(),
+                rect.width() as f64 * res,
+                rect.height() as f64 * res,
+                Shown(res),
+                MAX_MAP_CELLS * 5 / 1_000_000,
+            )));
+        }
+        Ok(Some(rect))
+    }
 }
+
+/// The most cells of a dense map ([`SlamFilter::best_map_rect`]): 2²⁶, about 67 million, or
+/// 335 MB as int8 values with float32 probabilities; 410 m × 410 m at 0.05 m.
+pub const MAX_MAP_CELLS: usize = 1 << 26;
 
 /// The laser as the filter uses it, its range cut at the config's `max_range`, and the range
 /// (metres) up to which a no-return clears free space.
@@ -558,6 +589,14 @@ fn fitted_laser(
     } else {
         laser.range_max
     };
+    if max_range <= laser.range_min {
+        return Err(SlamError::config(format!(
+            "max_range = {} m cuts every beam: it must exceed the laser's range_min ({} m); \
+             raise max_range, or set it to 0 to use the laser's range_max",
+            Shown(config.max_range),
+            Shown(laser.range_min)
+        )));
+    }
     let fitted = LaserGeometry::new(
         laser.angle_min,
         laser.angle_increment,

@@ -24,6 +24,12 @@ pub struct LaserGeometry {
 
 /// The most beams a scan may have (a 0.001° fan has 360 000).
 pub const MAX_BEAMS: usize = 1 << 20;
+/// The smallest |angle_increment|, radians (about 0.00006°; a 0.001° fan has 1.7e-5).
+pub const MIN_ANGLE_INCREMENT: f64 = 1e-6;
+/// The largest |angle_min|, radians: a full turn either way.
+pub const MAX_ANGLE_MIN: f64 = std::f64::consts::TAU;
+/// How far the laser may sit from the robot's origin, metres, and the largest |yaw|, radians.
+pub const MAX_OFFSET_M: f64 = 100.0;
 
 impl LaserGeometry {
     /// Checks and stores the geometry: angles in radians, ranges in metres, `offset` the
@@ -82,8 +88,19 @@ impl LaserGeometry {
                 return fail(format!("{name} must be finite, got {}", Shown(v)));
             }
         }
-        if angle_increment == 0.0 {
-            return fail("angle_increment must be non-zero (radians)".into());
+        if angle_increment.abs() < MIN_ANGLE_INCREMENT {
+            return fail(format!(
+                "|angle_increment| must be at least {} rad (and non-zero), got {}: is it in \
+                 radians?",
+                Shown(MIN_ANGLE_INCREMENT),
+                Shown(angle_increment)
+            ));
+        }
+        if angle_min.abs() > MAX_ANGLE_MIN {
+            return fail(format!(
+                "angle_min must be within ±2π rad, got {}: is it in radians?",
+                Shown(angle_min)
+            ));
         }
         // Up to a full turn, give or take half a beam: drivers and logs round the increment
         // (the TurtleBot3 Gazebo laser's 360 beams run from 0 to 6.28319 rad, both ends
@@ -108,9 +125,15 @@ impl LaserGeometry {
                 Shown(range_min)
             ));
         }
-        if !offset.is_finite() {
+        if !offset.is_finite()
+            || offset.x.hypot(offset.y) > MAX_OFFSET_M
+            || offset.theta.abs() > std::f64::consts::TAU
+        {
             return fail(format!(
-                "offset must be finite, got ({}, {}, {})",
+                "offset must be finite, within {} m of the robot and with a yaw within ±2π \
+                 rad, got ({}, \
+                 {}, {}) (x m, y m, yaw rad)",
+                Shown(MAX_OFFSET_M),
                 Shown(offset.x),
                 Shown(offset.y),
                 Shown(offset.theta)

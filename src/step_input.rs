@@ -5,12 +5,18 @@
 //! checks the particles' proposals before any of them is taken. A refused step leaves the
 //! filter as it was.
 
-use crate::error::SlamError;
+use crate::error::{Shown, SlamError};
 use crate::grid::{CellRect, OccupancyGrid, MAX_CELL_INDEX, MAX_TILES, TILE_SIDE};
 use crate::laser::{LaserGeometry, PreparedScan};
 use crate::particle::Particle;
 use crate::pose::Pose2;
 use crate::proposal::ProposalOutcome;
+
+/// The largest stamp of a first step, in absolute value, seconds.
+pub const MAX_STAMP_S: f64 = 1e11;
+/// The longest time between two steps, seconds (about 11.6 days): a clock that jumps farther
+/// would make every later stamp look earlier.
+pub const MAX_STAMP_GAP_S: f64 = 1e6;
 
 /// What the filter keeps of each step's input: its stamp and the odometry it used.
 #[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
@@ -27,6 +33,8 @@ pub struct StepGuards<'a> {
     pub laser: &'a LaserGeometry,
     /// The map resolution, metres.
     pub resolution: f64,
+    /// The farthest the odometry may move in one step, metres (0: no limit).
+    pub max_odometry_jump: f64,
     /// The previous step, if any.
     pub previous: Option<&'a StepRecord>,
     /// Odometry pose and stamp at the last processed step.
@@ -65,13 +73,40 @@ impl StepGuards<'_> {
                     last.stamp
                 )));
             }
-            if !(stamp - last.stamp).is_finite() {
+            if stamp - last.stamp > MAX_STAMP_GAP_S {
                 return Err(SlamError::input(format!(
-                    "stamp {stamp} s is too far from the last one ({} s): their difference \
-                     overflows",
-                    last.stamp
+                    "stamp {} s is {} s after the last step's ({} s), more than {} s: a clock \
+                     that jumped, or stamps in another unit than seconds; a stamp accepted \
+                     here would make every later one look earlier",
+                    Shown(stamp),
+                    Shown(stamp - last.stamp),
+                    Shown(last.stamp),
+                    Shown(MAX_STAMP_GAP_S)
                 )));
             }
+            let d = last.odom.relative(odom);
+            let moved = d.x.hypot(d.y);
+            if self.max_odometry_jump > 0.0 && moved > self.max_odometry_jump {
+                return Err(SlamError::input(format!(
+                    "the odometry jumped {} m in one step, from ({}, {}) to ({}, {}) m over \
+                     {} s: more than max_odometry_jump = {} m. An odometry reset or glitch \
+                     would scatter the particles that far; give continuous odometry, start a \
+                     new filter, or raise max_odometry_jump (0: no limit)",
+                    metres(moved),
+                    metres(last.odom.x),
+                    metres(last.odom.y),
+                    metres(odom.x),
+                    metres(odom.y),
+                    Shown(stamp - last.stamp),
+                    Shown(self.max_odometry_jump)
+                )));
+            }
+        } else if stamp.abs() > MAX_STAMP_S {
+            return Err(SlamError::input(format!(
+                "stamp {} s is beyond ±{} s (about 3000 years from 1970): stamps are seconds",
+                Shown(stamp),
+                Shown(MAX_STAMP_S)
+            )));
         }
         self.check_map_extent(ranges, odom)
     }
@@ -133,14 +168,14 @@ impl StepGuards<'_> {
             let res = self.resolution;
             return Err(SlamError::input(format!(
                 "this step would grow the map to {most} tiles of {side} m (resolution {res} m), \
-                 above the limit of {MAX_TILES} (about {km:.1} km × {km:.1} km at this \
+                 above the limit of {MAX_TILES} (about {span:.0} m × {span:.0} m at this \
                  resolution); the odometry moved {} m since the last step and the longest range \
                  reading is {} m: check the odometry for a jump, the ranges for bad values, and \
                  whether the resolution is too fine for ranges this long",
                 metres(jump),
                 metres(longest),
                 side = TILE_SIDE as f64 * res,
-                km = (MAX_TILES as f64).sqrt() * TILE_SIDE as f64 * res / 1000.0,
+                span = (MAX_TILES as f64).sqrt() * TILE_SIDE as f64 * res,
             )));
         }
         Ok(())
@@ -247,9 +282,10 @@ mod tests {
             stamp: 2.0,
             odom: Pose2::IDENTITY,
         };
-        let guards = StepGuards {
+        let mut guards = StepGuards {
             laser: &laser,
             resolution: 0.05,
+            max_odometry_jump: 5.0,
             previous: Some(&previous),
             last_processed: Some((Pose2::IDENTITY, 2.0)),
             initial_pose: None,
@@ -263,8 +299,30 @@ mod tests {
         let nan = Pose2 { x: f64::NAN, ..at };
         assert!(err(guards.validate_step(&ranges, &nan, 2.5)).contains("odometry"));
         assert!(err(guards.validate_step(&ranges, &at, 1.0)).contains("decrease"));
+        // A jump beyond max_odometry_jump, with both poses and the field in the message.
+        let jump = Pose2::new(1400.0, 3.0, 0.0);
+        let e = err(guards.validate_step(&ranges, &jump, 2.5));
+        assert!(
+            e.contains("jumped 1400.00 m") && e.contains("max_odometry_jump = 5.0 m"),
+            "{e}"
+        );
+        assert!(guards
+            .validate_step(&ranges, &Pose2::new(4.9, 0.0, 0.0), 2.5)
+            .is_ok());
+        // A stamp that jumps ahead by more than MAX_STAMP_GAP_S.
+        let e = err(guards.validate_step(&ranges, &at, 1e300));
+        assert!(e.contains("a clock that jumped"), "{e}");
+        assert!(guards
+            .validate_step(&ranges, &at, 2.0 + 0.9 * MAX_STAMP_GAP_S)
+            .is_ok());
+        // Without a limit, the map's reach is what refuses an absurd jump.
+        guards.max_odometry_jump = 0.0;
         let far = Pose2::new(1e12, 0.0, 0.0);
         assert!(err(guards.validate_step(&ranges, &far, 2.5)).contains("map's reach"));
+        // A first stamp far beyond any clock.
+        guards.previous = None;
+        guards.last_processed = None;
+        assert!(err(guards.validate_step(&ranges, &at, 1e300)).contains("stamps are seconds"));
     }
 
     #[test]

@@ -49,10 +49,10 @@ GOOD = np.full(360, 2.0)
         (GOOD, (1.4, 1.0, 0.0), 1.0, ValueError, "decrease"),
         (GOOD, (1.4, 1.0, 0.0), math.nan, ValueError, "finite"),
         (GOOD, (1.4, 1.0, 0.0), "now", TypeError, "stamp"),
-        # Odometry jumps: the map would outgrow memory or the grid's index range.
-        (GOOD, (1e4, 1.0, 0.0), 5.0, ValueError, "limit of 4194304"),
-        (GOOD, (1.4, 1e9, 0.0), 5.0, ValueError, "odometry for a jump"),
-        (GOOD, (1e300, 1.0, 0.0), 5.0, ValueError, "odometry for a jump"),
+        # Odometry jumps beyond max_odometry_jump (5 m), with both poses in the message.
+        (GOOD, (1e4, 1.0, 0.0), 5.0, ValueError, r"jumped 9998.60 m .* max_odometry_jump"),
+        (GOOD, (1.4, 1e9, 0.0), 5.0, ValueError, r"to \(1.40, 1.000e9\) m"),
+        (GOOD, (1e300, 1.0, 0.0), 5.0, ValueError, "max_odometry_jump"),
     ],
 )
 def test_bad_step_input(slam, ranges, odom, stamp, exc, words):
@@ -63,6 +63,21 @@ def test_bad_step_input(slam, ranges, odom, stamp, exc, words):
     # and the filter still works afterwards
     slam.step(GOOD, (1.45, 1.0, 0.0), 6.0)
     assert slam.steps == snap[2] + 1
+
+
+@pytest.mark.parametrize(
+    ("odom", "words"),
+    [((1e4, 1.0, 0.0), "limit of 4194304"), ((1.4, 1e9, 0.0), "odometry for a jump")],
+)
+def test_without_a_jump_limit_the_map_bounds_refuse_a_jump(odom, words):
+    # With max_odometry_jump off, the map's own bounds still refuse what memory cannot hold.
+    s = FusionSlam(SlamConfig(particles=3, max_odometry_jump=0.0), LASER)
+    segs = room_segments()
+    s.step(scan(segs, (1.4, 1.0, 0.0)), (1.4, 1.0, 0.0), 0.0)
+    snap = _snapshot(s)
+    with pytest.raises(ValueError, match=words):
+        s.step(scan(segs, (1.4, 1.0, 0.0)), odom, 1.0)
+    _unchanged(s, snap)
 
 
 def test_absurd_range_reading_is_refused_not_allocated():
@@ -116,7 +131,7 @@ def test_no_return_values_are_not_errors(slam):
         ({"particles": 2.5}, TypeError, "particles"),
         ({"resolution": 0.0}, ValueError, "resolution"),
         ({"resolution": -0.05}, ValueError, "resolution"),
-        ({"resolution": 1e-6}, ValueError, r"resolution must be at least 0\.0001 m .* got 1e-06"),
+        ({"resolution": 1e-6}, ValueError, r"resolution must be at least 0\.001 m .* got 1e-06"),
         ({"resolution": 9.9e-5}, ValueError, "resolution must be at least"),
         ({"method": "ekf"}, ValueError, "method"),
         ({"resampler": "best"}, ValueError, "resampler"),
@@ -271,11 +286,16 @@ def test_weights_that_overflow_are_refused():
     assert slam.steps == 1
 
 
-def test_stamps_whose_difference_overflows_are_refused():
+def test_stamps_far_from_any_clock_are_refused():
+    # A first stamp of -1e308 s, then +1e308 s, used to be taken until their difference
+    # overflowed; now stamps beyond 1e11 s, and steps more than 1e6 s apart, are refused.
     slam = FusionSlam(SlamConfig(particles=1), LaserSpec(-0.5, 0.5, 3, 0.0, 10.0))
-    slam.step(np.full(3, 2.0), (0.0, 0.0, 0.0), -1e308)
-    with pytest.raises(ValueError, match="overflows"):
+    with pytest.raises(ValueError, match="stamps are seconds"):
+        slam.step(np.full(3, 2.0), (0.0, 0.0, 0.0), -1e308)
+    slam.step(np.full(3, 2.0), (0.0, 0.0, 0.0), 0.0)
+    with pytest.raises(ValueError, match="a clock that jumped"):
         slam.step(np.full(3, 2.0), (0.0, 0.0, 0.0), 1e308)
+    assert slam.steps == 1
 
 
 def test_a_tiny_sample_step_is_refused_not_wrapped():
@@ -288,7 +308,7 @@ def test_beam_count_and_scan_latency_have_upper_bounds():
     from fusion_slam import _core
 
     most = _core.LIMITS["beams"]
-    LaserSpec(0.0, 1e-9, most, 0.0, 10.0)
+    LaserSpec(0.0, 1e-6, most, 0.0, 10.0)
     with pytest.raises(ValueError, match="count must be in"):
         LaserSpec(0.0, 1e-30, 2**62, 0.0, 10.0)
     with pytest.raises(ValueError, match="scan_latency must be <= 60"):

@@ -663,7 +663,7 @@ def test_a_resolution_too_fine_is_refused_naming_the_resolution(capsys, mistakes
     for option in (["--config", str(tiny)], ["--set", "resolution=1e-6"]):
         code, _, err = _run(capsys, "run", str(log), *_FAST, *option, "--out", str(tmp_path))
         _assert_one_line_error(code, err)
-        assert "resolution must be at least 0.0001 m (0.1 mm), got 1e-06 m" in err
+        assert "resolution must be at least 0.001 m (1 mm), got 1e-06 m" in err
         assert "odometry" not in err
     # A fine but real resolution, 1 mm, still runs.
     out = tmp_path / "mm"

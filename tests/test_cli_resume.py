@@ -1,3 +1,4 @@
+# ruff: noqa: F811 (the intel_excerpt fixture, imported, is every test's argument)
 """``fusion-slam run --save`` and ``--resume`` (issue 19): a log mapped in two parts, the
 second resumed from the first's state file, gives the poses of the log mapped in one go."""
 
@@ -45,7 +46,7 @@ def _poses(out: Path) -> list[str]:
     return [ln for ln in (out / "trajectory.tum").read_text().splitlines() if ln[:1] != "#"]
 
 
-def test_a_log_mapped_in_two_parts_is_the_log_mapped_at_once(intel_excerpt, tmp_path, capsys):  # noqa: F811
+def test_a_log_mapped_in_two_parts_is_the_log_mapped_at_once(intel_excerpt, tmp_path, capsys):
     log, _ = intel_excerpt
     head, tail = _split(log, HEAD_SCANS, tmp_path)
     state = tmp_path / "head.fslam"
@@ -87,7 +88,9 @@ def test_a_log_mapped_in_two_parts_is_the_log_mapped_at_once(intel_excerpt, tmp_
         ["--scan-latency", "0.1"],
     ],
 )
-def test_options_that_would_change_a_resumed_filter_are_refused(intel_excerpt, tmp_path, capsys, option):  # noqa: F811,E501
+def test_options_that_would_change_a_resumed_filter_are_refused(
+    intel_excerpt, tmp_path, capsys, option
+):
     log, _ = intel_excerpt
     head, _ = _split(log, 20, tmp_path)
     state = tmp_path / "s.fslam"
@@ -102,7 +105,7 @@ def test_options_that_would_change_a_resumed_filter_are_refused(intel_excerpt, t
     assert option[0].split("=")[0] in err
 
 
-def test_a_damaged_state_file_is_one_line_naming_it(intel_excerpt, tmp_path, capsys):  # noqa: F811
+def test_a_damaged_state_file_is_one_line_naming_it(intel_excerpt, tmp_path, capsys):
     log, _ = intel_excerpt
     bad = tmp_path / "bad.fslam"
     bad.write_bytes(b"FSLAMST\x1a" + bytes(5))

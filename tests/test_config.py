@@ -157,7 +157,7 @@ def test_limits_come_from_the_field_table():
 
     assert _core.LIMITS["particles"] == 100_000 and _core.LIMITS["seed"] == 2**64 - 1
     assert _core.LIMITS["scan_latency"] == 60.0 and _core.LIMITS["beams"] == 2**20
-    for name in set(_core.LIMITS) - {"beams"}:
+    for name in set(_core.LIMITS) - {"beams", "map_cells", "laser_offset"}:
         with pytest.raises(ValueError, match=f"{name} must be <="):
             SlamConfig(**{name: type(_core.LIMITS[name])(_core.LIMITS[name] * 2)})
 

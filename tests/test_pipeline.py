@@ -204,7 +204,7 @@ def test_source_errors(tmp_path):
         open_source(str(tmp_path / "missing.clf"))
     junk = tmp_path / "junk.clf"
     junk.write_bytes(bytes(range(256)) * 8)
-    with pytest.raises(InputError, match="no laser scans"):
+    with pytest.raises(InputError, match="not a CARMEN log"):
         open_source(str(junk))
     bad = tmp_path / "bad.clf"
     bad.write_text("FLASER 3 1.0 2.0\n")

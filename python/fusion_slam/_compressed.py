@@ -6,6 +6,7 @@ import bz2
 import gzip
 import io
 import os
+import zlib
 from collections.abc import Iterable, Iterator
 from typing import IO, TextIO, cast
 
@@ -23,12 +24,12 @@ def numbered_lines(
     stream: Iterable[str], path: str | os.PathLike[str]
 ) -> Iterator[tuple[int, str]]:
     """``(line number, line)`` from 1; a damaged or truncated compressed stream ends them with
-    :class:`DamagedFileError` instead of ``EOFError``/``OSError``."""
+    :class:`DamagedFileError` instead of ``EOFError``, ``OSError`` or ``zlib.error``."""
     lineno = 0
     try:
         for lineno, line in enumerate(stream, start=1):
             yield lineno, line
-    except (EOFError, OSError) as exc:
+    except (EOFError, OSError, zlib.error) as exc:
         raise DamagedFileError(
             f"{path}: the file is damaged or cut short after line {lineno}: {exc}"
         ) from None

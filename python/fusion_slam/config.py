@@ -136,6 +136,12 @@ class SlamConfig:
     is interpolated at ``stamp - scan_latency`` from the readings of this and earlier steps.
     ``fusion-slam run`` estimates it from the log unless told (``--scan-latency``); see
     :func:`fusion_slam.pipeline.latency.estimate_scan_latency`."""
+    max_odometry_jump: float = 5.0
+    """The farthest the odometry may move between two steps, metres (0: no limit). A step that
+    moves farther is refused with a ``ValueError`` giving both poses, and the filter is left as
+    it was: a jump that large is a reset or a glitch of the odometry (intel's and aces'
+    largest steps are 0.22 and 0.38 m), and taking it would scatter the particles and stretch
+    the map by that much."""
     smoother_pose_std_xy: float = 0.01
     """Trajectory smoother (:meth:`FusionSlam.trajectory`): standard deviation of a processed
     pose's x and y, metres (the fused proposal's sample grid half-width)."""

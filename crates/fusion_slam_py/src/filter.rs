@@ -9,8 +9,8 @@ use std::sync::Mutex;
 
 use fusion_slam::config::{self, ConfigValue, FieldKind, SlamConfig};
 use fusion_slam::diagnostics::{DiagnosticValue, StepDiagnostics};
-use fusion_slam::filter::SlamFilter;
-use fusion_slam::laser::{LaserGeometry, MAX_BEAMS};
+use fusion_slam::filter::{SlamFilter, MAX_MAP_CELLS};
+use fusion_slam::laser::{LaserGeometry, MAX_BEAMS, MAX_OFFSET_M};
 use fusion_slam::pose::Pose2;
 use fusion_slam::trajectory::Between;
 use fusion_slam::SlamError;
@@ -89,6 +89,8 @@ pub fn limits<'py>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         }
     }
     out.set_item("beams", MAX_BEAMS)?;
+    out.set_item("map_cells", MAX_MAP_CELLS)?;
+    out.set_item("laser_offset", MAX_OFFSET_M)?;
     Ok(out)
 }
 
@@ -380,10 +382,11 @@ impl PyFilter {
     /// origin_x m, origin_y m), row 0 at the lowest y. Empty arrays before the first scan.
     fn map<'py>(&self, py: Python<'py>) -> PyResult<MapArrays<'py>> {
         let (ros, prob, res, x0, y0) = self.with(py, |f| {
+            let rect = f.best_map_rect().map_err(slam_err)?;
             let grid = f.best_grid();
             let res = grid.resolution();
             let thr = f.config().occ_threshold as f32;
-            Ok(match grid.visited_bounds() {
+            Ok(match rect {
                 None => (Array2::zeros((0, 0)), Array2::zeros((0, 0)), res, 0.0, 0.0),
                 Some(rect) => {
                     let shape = (rect.height(), rect.width());

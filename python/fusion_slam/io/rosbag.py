@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 import os
+import struct
 from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -84,12 +85,20 @@ class BagLog:
 
 @contextmanager
 def _as_value_errors(bag_path: Path) -> Iterator[None]:
-    """Turns rosbags' own exception types (a damaged or non-bag file) into ``ValueError``."""
+    """Turns what a damaged or non-bag file makes the reader raise (rosbags' own exception
+    types, undecodable text in a metadata file, YAML and binary-layout errors) into
+    ``ValueError`` naming the bag."""
     try:
         yield
     except Exception as exc:
-        if type(exc).__module__.startswith("rosbags"):
-            raise ValueError(f"{bag_path}: cannot read the bag: {exc}") from exc
+        module = type(exc).__module__
+        if module.startswith(("rosbags", "yaml", "ruamel")) or isinstance(
+            exc, (UnicodeError, struct.error, EOFError)
+        ):
+            raise ValueError(
+                f"{bag_path}: cannot read the bag ({type(exc).__name__}: {exc}); is it a ROS 1 "
+                ".bag file or a ROS 2 bag directory, and whole?"
+            ) from exc
         raise
 
 
@@ -183,6 +192,11 @@ def read_bag(
     bag_path = Path(path)
     if not bag_path.exists():
         raise FileNotFoundError(f"no bag at {bag_path}")
+    if bag_path.is_dir() and not (bag_path / "metadata.yaml").is_file():
+        raise ValueError(
+            f"{bag_path}: a directory without metadata.yaml is not a ROS 2 bag; give a ROS 1 "
+            ".bag file or a ROS 2 bag directory (the one holding metadata.yaml)"
+        )
     if not tf_topic.startswith("/"):
         tf_topic = "/" + tf_topic  # bags store topics with their leading slash
     # A namespaced robot's static transforms may be on its own tf_static or on the global one.

@@ -178,19 +178,23 @@ def _open_carmen(path: Path, name: str, odometry: str = "auto", on_error: str = 
         )
     if on_error not in ("raise", "skip"):
         raise InputError(f"CARMEN on_error must be 'raise' or 'skip', got {on_error!r}")
+    named_as = {".gz": "gzip", ".bz2": "bzip2"}.get(path.suffix.lower())
+    mislabelled = (
+        f", and despite its name the file is not {named_as}-compressed"
+        if named_as and compression_of(path) != named_as
+        else ""
+    )
     try:
         log = read_carmen(path, odometry=odometry, on_error=on_error)  # type: ignore[arg-type]
     except UnicodeDecodeError:
-        raise InputError(f"{name}: not a CARMEN log (binary content)") from None
+        raise InputError(f"{name}: not a CARMEN log (binary content){mislabelled}") from None
     except (EOFError, OSError, ValueError) as exc:
-        # OSError also covers corrupt gzip/bzip2 streams.
-        raise InputError(f"{name}: cannot read as a CARMEN log: {exc}") from None
-    named_as = {".gz": "gzip", ".bz2": "bzip2"}.get(path.suffix.lower())
-    if not log.scans and named_as and compression_of(path) != named_as:
-        raise InputError(
-            f"{name}: no laser scans found, and despite its name the file is not "
-            f"{named_as}-compressed"
-        )
+        # OSError also covers corrupt gzip/bzip2 streams. The reader's messages name the file.
+        text = str(exc)
+        where = "" if text.startswith(str(path)) else f"{name}: cannot read as a CARMEN log: "
+        raise InputError(f"{where}{text}{mislabelled}") from None
+    if not log.scans and mislabelled:
+        raise InputError(f"{name}: no laser scans found{mislabelled}")
     laser, changes = _first_laser(log.scans, name)
     extra = f" (the laser changing at {changes} scans)" if changes else ""
     extra += f", {log.out_of_order_scans} out-of-order stamps" if log.out_of_order_scans else ""

@@ -13,6 +13,7 @@ from typing import Literal
 
 import numpy as np
 
+from fusion_slam import _core
 from fusion_slam._compressed import DamagedFileError, numbered_lines, open_text
 from fusion_slam.geometry import interpolate_poses, relative, wrap_angle
 from fusion_slam.io.carmen.flaser import FLASER_RANGE_MAX, flaser_laser_spec
@@ -95,6 +96,7 @@ class _Parser:
     def messages(self) -> Iterator[tuple[str, object]]:
         """Yield ``(kind, value)``: ``("scan", LaserScanRecord)``, ``("odom", row)``,
         ``("truepos", row)``; PARAM lines only update state."""
+        known = unknown = 0
         with open_text(self.path) as stream:
             for lineno, line in self._lines(stream):
                 tokens = line.split()
@@ -107,7 +109,9 @@ class _Parser:
                 handler = self._handlers.get(name)
                 if handler is None:
                     self._count(name)
+                    unknown += 1
                     continue
+                known += 1
                 try:
                     message = handler(self, tokens)
                 except _MalformedLine as exc:
@@ -129,6 +133,12 @@ class _Parser:
                     continue
                 if message is not None:
                     yield message
+        if unknown and not known:
+            raise ValueError(
+                f"{self.path}: not a CARMEN log this reader takes: none of its {unknown} "
+                f"line(s) is a {', '.join(sorted(self._handlers))} or comment line; is it a "
+                "binary file, or a log of another format?"
+            )
         bad = self.skipped.get("malformed", 0)
         if bad:
             warnings.warn(
@@ -165,6 +175,13 @@ class _Parser:
         }.get(name)
         if slot is not None:
             number = _finite(value_tokens[0], f"{name} value")
+            most = float(_core.LIMITS["laser_offset"]) if slot < 2 else math.tau
+            if abs(number) > most:
+                unit = "m" if slot < 2 else "rad"
+                raise _MalformedLine(
+                    f"{name} = {number:g} {unit} is beyond ±{most:g} {unit}: a laser mounted on "
+                    "the robot sits within metres of it (is the value in metres and radians?)"
+                )
             self._flaser_offset[slot] = number
             self._flaser_specs.clear()
         return None
@@ -184,9 +201,12 @@ class _Parser:
         spec = self._flaser_specs.get(count)
         if spec is None:
             fwd, side, yaw = self._flaser_offset
-            spec = flaser_laser_spec(
-                count, range_max=self.flaser_range_max, offset=(fwd, side, yaw)
-            )
+            try:
+                spec = flaser_laser_spec(
+                    count, range_max=self.flaser_range_max, offset=(fwd, side, yaw)
+                )
+            except (ValueError, TypeError) as exc:
+                raise _MalformedLine(str(exc)) from None
             self._flaser_specs[count] = spec
         record = LaserScanRecord(
             stamp=numbers[6], ranges=ranges, odom=(numbers[3], numbers[4], numbers[5]), laser=spec
