@@ -40,6 +40,7 @@ pub mod grid;
 pub mod laser;
 pub mod latency;
 pub mod likelihood;
+pub mod localization;
 pub mod loop_closure;
 pub mod map_update;
 pub mod motion_model;

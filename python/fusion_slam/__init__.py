@@ -5,6 +5,7 @@ from fusion_slam._core import __version__
 from fusion_slam.config import SlamConfig
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
+from fusion_slam.localization import Localizer, LocalizerConfig, LocalizerDiagnostics
 from fusion_slam.sim import Simulator
 from fusion_slam.slam import Diagnostics, FusionSlam, LoopClosure, ParticleSet, Pose
 
@@ -13,6 +14,9 @@ __all__ = [
     "Diagnostics",
     "FusionSlam",
     "LaserSpec",
+    "Localizer",
+    "LocalizerConfig",
+    "LocalizerDiagnostics",
     "LoopClosure",
     "OccupancyGrid",
     "ParticleSet",

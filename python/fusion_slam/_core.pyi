@@ -13,13 +13,16 @@ __all__ = [
     "validate_config",
     "validate_laser",
     "Filter",
+    "LOCALIZER_DEFAULTS",
+    "Localizer",
     "Simulator",
 ]
 
 __version__: str
 LIMITS: dict[str, int | float]
 """The core's upper bounds (src/config.rs, FIELDS): every config field that has one (particles,
-seed, threads, kernel_size, beam_skip, iterations, scan_latency in s), and a laser's beams."""
+seed, threads, kernel_size, beam_skip, iterations, scan_latency in s), a laser's beams, a
+dense map's most cells (``map_cells``) and a laser's farthest offset (``laser_offset``, m)."""
 CONFIG_DEFAULTS: dict[str, bool | int | float | str]
 """Every config field's default, in the core's order (the fields of ``SlamConfig``)."""
 DIAGNOSTICS_FIELDS: list[str]
@@ -128,6 +131,45 @@ class Filter:
     def step_count(self) -> int: ...
     @property
     def processed_count(self) -> int: ...
+
+LOCALIZER_DEFAULTS: dict[str, int | float]
+
+class _LocalizerDiagnostics(TypedDict):
+    """``Localizer.diagnostics()`` (the fields of ``fusion_slam.LocalizerDiagnostics``)."""
+
+    updated: bool
+    particles: int
+    n_eff: float
+    position_spread_m: float
+    heading_spread_rad: float
+    injected: int
+    beam_likelihood: float
+    w_slow: float
+    w_fast: float
+
+@final
+class Localizer:
+    """Monte Carlo localization behind :class:`fusion_slam.Localizer` (shared like Filter)."""
+
+    def __new__(
+        cls,
+        map: npt.NDArray[np.int8],
+        resolution: float,
+        origin: tuple[float, float],
+        laser: tuple[float, float, int, float, float, float, float, float],
+        params: dict[str, int | float],
+        initial_pose: tuple[float, float, float] | None = None,
+    ) -> Localizer:
+        """map: ROS values (h, w), row 0 at the lowest y; origin: cell (0, 0)'s corner."""
+    def step(
+        self, ranges: npt.NDArray[np.float64], odom: tuple[float, float, float], stamp: float
+    ) -> tuple[float, float, float]: ...
+    def pose(self) -> tuple[float, float, float] | None: ...
+    def particles(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]: ...
+    def trajectory(self) -> npt.NDArray[np.float64]: ...
+    def diagnostics(self) -> _LocalizerDiagnostics: ...
+    def start_global(self) -> None: ...
+    def start_at(self, pose: tuple[float, float, float]) -> None: ...
 
 # --- simulator (sim.rs) ---
 

@@ -19,7 +19,7 @@ use crate::error::{guarded, slam_err};
 
 /// `value` as a `T`; `name` (e.g. "config seed") and `what` ("an int") say in the error what
 /// was expected.
-fn get<'py, T: FromPyObjectOwned<'py>>(
+pub(crate) fn get<'py, T: FromPyObjectOwned<'py>>(
     value: &Bound<'py, PyAny>,
     name: &str,
     what: &str,
@@ -56,7 +56,7 @@ fn config_from_dict(d: &Bound<'_, PyDict>) -> PyResult<SlamConfig> {
 }
 
 /// A core value as a Python object.
-fn py_value<'py>(py: Python<'py>, value: ConfigValue) -> PyResult<Bound<'py, PyAny>> {
+pub(crate) fn py_value<'py>(py: Python<'py>, value: ConfigValue) -> PyResult<Bound<'py, PyAny>> {
     Ok(match value {
         ConfigValue::Bool(b) => b.into_pyobject(py)?.to_owned().into_any(),
         ConfigValue::Int(i) => i.into_pyobject(py)?.into_any(),
@@ -129,10 +129,10 @@ pub fn diagnostics_fields() -> Vec<&'static str> {
 
 /// The laser tuple of `Filter(...)` and `step`: angle_min rad, angle_increment rad, count,
 /// range_min m, range_max m, offset x m, y m, yaw rad.
-type LaserTuple = (f64, f64, usize, f64, f64, f64, f64, f64);
+pub(crate) type LaserTuple = (f64, f64, usize, f64, f64, f64, f64, f64);
 
 /// The geometry a [`LaserTuple`] describes, checked.
-fn laser_geometry(laser: LaserTuple) -> Result<LaserGeometry, SlamError> {
+pub(crate) fn laser_geometry(laser: LaserTuple) -> Result<LaserGeometry, SlamError> {
     let (amin, ainc, count, rmin, rmax, ox, oy, ot) = laser;
     LaserGeometry::new(amin, ainc, count, rmin, rmax, Pose2::new(ox, oy, ot))
 }
@@ -152,7 +152,7 @@ fn odometry_pose(odom: (f64, f64, f64)) -> Pose2 {
     }
 }
 
-fn pose_tuple(p: Pose2) -> (f64, f64, f64) {
+pub(crate) fn pose_tuple(p: Pose2) -> (f64, f64, f64) {
     (p.x, p.y, p.theta)
 }
 

@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 
 mod error;
 mod filter;
+mod localizer;
 mod sim;
 
 #[pymodule]
@@ -18,6 +19,8 @@ fn core_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(filter::validate_config, m)?)?;
     m.add_function(wrap_pyfunction!(filter::validate_laser, m)?)?;
     m.add_class::<filter::PyFilter>()?;
+    m.add("LOCALIZER_DEFAULTS", localizer::localizer_defaults(m.py())?)?;
+    m.add_class::<localizer::PyLocalizer>()?;
     sim::register(m)?;
     Ok(())
 }

@@ -1,4 +1,4 @@
-"""The ``fusion-slam`` command line: ``demo``, ``run``, ``eval`` and ``compare``.
+"""The ``fusion-slam`` command line: ``demo``, ``run``, ``eval``, ``compare`` and ``localize``.
 
 Results go to stdout, progress and notes to stderr. A user mistake (missing file, wrong format,
 bad parameter, unknown world) prints one line ``fusion-slam: error: ...`` on stderr and exits

@@ -64,7 +64,8 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _laser_offset(text: str) -> tuple[float, float, float]:
+def pose_triple(text: str) -> tuple[float, float, float]:
+    """An argparse type: X,Y,YAW (metres, metres, radians)."""
     parts = text.split(",")
     try:
         values = [float(v) for v in parts]
@@ -251,7 +252,7 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
         g.add_argument(
             "--laser-offset",
             metavar="X,Y,YAW",
-            type=_laser_offset,
+            type=pose_triple,
             help="a bag's laser pose on the robot in metres and radians, instead of the one tf "
             "gives (whether it is upside down still comes from tf; see --laser-upside-down)",
         )
@@ -384,7 +385,7 @@ def carmen_on_error(args: argparse.Namespace) -> str:
     return "skip" if getattr(args, "skip_bad_lines", False) else "raise"
 
 
-_NUMBER_LIST_OPTIONS = ("--route", "--laser-offset")
+_NUMBER_LIST_OPTIONS = ("--route", "--laser-offset", "--initial-pose")
 """Options whose value is a list of numbers, which may start with a minus sign."""
 
 
