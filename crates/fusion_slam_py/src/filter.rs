@@ -166,7 +166,7 @@ type MapArrays<'py> = (
 );
 
 /// `particles()`'s result: poses (n, 3) and normalised weights (n,).
-type ParticleArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+pub(crate) type ParticleArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
 /// The particle filter (see `fusion_slam.FusionSlam`, which wraps it).
 ///

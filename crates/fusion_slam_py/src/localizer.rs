@@ -13,7 +13,7 @@ use fusion_slam::localization::{DistanceField, Localizer, LocalizerParams};
 use fusion_slam::pose::Pose2;
 
 use crate::error::{guarded, slam_err};
-use crate::filter::{get, laser_geometry, pose_tuple, py_value, LaserTuple};
+use crate::filter::{get, laser_geometry, pose_tuple, py_value, LaserTuple, ParticleArrays};
 
 /// The localizer behind a mutex, as `_core.Filter` (reads wait for a step).
 #[pyclass(name = "Localizer", module = "fusion_slam._core", frozen)]
@@ -119,10 +119,7 @@ impl PyLocalizer {
     }
 
     /// (poses (n, 3), normalised weights (n,)).
-    fn particles<'py>(
-        &self,
-        py: Python<'py>,
-    ) -> PyResult<(Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>)> {
+    fn particles<'py>(&self, py: Python<'py>) -> PyResult<ParticleArrays<'py>> {
         let (poses, weights) = self.with(py, |l| {
             let (poses, weights) = l.particles();
             let flat: Vec<f64> = poses.iter().flat_map(|p| [p.x, p.y, p.theta]).collect();
