@@ -195,3 +195,25 @@ def test_a_damaged_state_file_is_a_value_error(tmp_path_factory, data):
 def test_the_unchanged_state_file_loads(tmp_path: Path):
     (tmp_path / "s.fslam").write_bytes(STATE)
     assert FusionSlam.load(tmp_path / "s.fslam").steps == SLAM.steps
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    data=st.binary(max_size=3000),
+    as_directory=st.booleans(),
+)
+def test_a_bag_of_random_bytes_is_a_value_error(tmp_path_factory, data, as_directory):
+    pytest.importorskip("rosbags")
+    from fusion_slam.io import read_bag
+
+    root = tmp_path_factory.mktemp("bag")
+    if as_directory:
+        path = root / "bag2"
+        path.mkdir()
+        (path / "metadata.yaml").write_bytes(data)
+    else:
+        path = root / "random.bag"
+        path.write_bytes(data)
+    with pytest.raises(ValueError) as info:
+        read_bag(path)
+    assert str(path) in str(info.value)
