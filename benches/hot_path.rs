@@ -59,7 +59,7 @@ fn mapped(office: &Room, laser: &LaserGeometry, n: usize) -> (OccupancyGrid, Pre
             config.clear_no_return,
         )
     };
-    let mut grid = OccupancyGrid::new(config.resolution, config.occ_threshold as f32);
+    let mut grid = OccupancyGrid::new(config.resolution, config.occupancy_threshold());
     for i in 0..n {
         integrate_scan(&mut grid, &prepare(i), &truth(i));
     }

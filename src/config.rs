@@ -570,6 +570,12 @@ impl SlamConfig {
         field(name)?.set(self, value)
     }
 
+    /// The occupancy threshold as the grids and the beam model hold it (`f32`, as the cells'
+    /// counts are compared in `f32`).
+    pub fn occupancy_threshold(&self) -> f32 {
+        self.occ_threshold as f32
+    }
+
     /// Checks every value; the message names the parameter and what it must be.
     pub fn validate(&self) -> Result<(), SlamError> {
         for f in FIELDS {

@@ -85,7 +85,7 @@ impl SlamFilter {
                 pose: initial_pose.unwrap_or_default(),
                 log_weight: 0.0,
                 path_log_weight: 0.0,
-                grid: OccupancyGrid::new(config.resolution, config.occ_threshold as f32),
+                grid: OccupancyGrid::new(config.resolution, config.occupancy_threshold()),
                 path: ParticlePath::default(),
             })
             .collect();
@@ -367,7 +367,8 @@ impl SlamFilter {
 
     fn first_scan(&mut self, scan: &PreparedScan, index: usize) {
         let pose = self.initial_pose.unwrap_or(self.steps[index].odom);
-        let mut grid = OccupancyGrid::new(self.config.resolution, self.config.occ_threshold as f32);
+        let mut grid =
+            OccupancyGrid::new(self.config.resolution, self.config.occupancy_threshold());
         integrate_scan(&mut grid, scan, &pose.compose(&self.laser.offset));
         for p in &mut self.particles {
             p.pose = pose;

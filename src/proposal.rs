@@ -231,7 +231,7 @@ impl Proposal {
                     score_sigma: config.score_sigma,
                     likelihood_sigma: config.likelihood_sigma,
                     unmatched_distance: config.unmatched_distance,
-                    occ_threshold: config.occ_threshold as f32,
+                    occ_threshold: config.occupancy_threshold(),
                 },
                 config.resolution,
             ),

@@ -79,7 +79,7 @@ impl LoopClosureParams {
     pub fn of(config: &SlamConfig) -> Self {
         Self {
             resolution: config.resolution,
-            occ_threshold: config.occ_threshold as f32,
+            occ_threshold: config.occupancy_threshold(),
             min_travel_m: config.loop_min_travel,
             max_radius_m: config.loop_search_radius,
             min_score: config.loop_min_score,

@@ -385,7 +385,7 @@ impl PyFilter {
             let rect = f.best_map_rect().map_err(slam_err)?;
             let grid = f.best_grid();
             let res = grid.resolution();
-            let thr = f.config().occ_threshold as f32;
+            let thr = f.config().occupancy_threshold();
             Ok(match rect {
                 None => (Array2::zeros((0, 0)), Array2::zeros((0, 0)), res, 0.0, 0.0),
                 Some(rect) => {
