@@ -139,3 +139,57 @@ def test_a_new_recording_starts_where_the_filter_left_off():
     x, y, th = new.odometry((1.0, 0.0, 0.0))
     assert (x, y, th) == pytest.approx((2.0 + math.cos(0.5), 1.0 + math.sin(0.5), 0.5))
     assert len(new.notes()) == 2
+
+
+def _room_source(start: int, stop: int):
+    """The room loop of tests/_room.py (360 beams, drifting odometry, truth) as a Source."""
+    import numpy as np
+
+    from _room import LASER, drive, room_segments, scan
+    from fusion_slam.io.records import LaserScanRecord
+    from fusion_slam.pipeline.sources import Source
+
+    truth, odom = drive()
+    segs = room_segments()
+    scans = [
+        LaserScanRecord(
+            stamp=0.2 * i,
+            ranges=scan(segs, tuple(truth[i])).astype(np.float32),
+            odom=tuple(odom[i]),
+            laser=LASER,
+            truth=tuple(truth[i]),
+        )
+        for i in range(start, stop)
+    ]
+    rows = np.column_stack([[s.stamp for s in scans], odom[start:stop]])
+    return Source(
+        name=f"room[{start}:{stop}]",
+        kind="carmen",
+        scans=scans,
+        laser=LASER,
+        odometry=rows,
+        truth=truth[start:stop],
+        scan_latency=0.0,
+    )
+
+
+def test_a_resumed_run_draws_the_loops_it_closed_across_both_parts(tmp_path):
+    # The room loop closes at steps 188 and 196 onto step 0 (tests/test_state_file.py): saved
+    # at 150, the resumed part's closures reach back into the saved part, and map.png must
+    # still be drawn (it once indexed this part's poses with the whole run's steps).
+    from fusion_slam.cli.output import write
+    from fusion_slam.pipeline import run_pipeline
+
+    state = tmp_path / "st" / "room.fslam"
+    kwargs = dict(
+        particles=8, seed=3, threads=1, overrides={"linear_update": 0.3, "angular_update": 0.3}
+    )
+    run_pipeline(_room_source(0, 150), save=state, **kwargs)
+    assert state.is_file()  # its folder was created
+    result = run_pipeline(_room_source(150, 203), resume=state, threads=1)
+    assert result.poses.shape == (53, 3)
+    assert result.loop_closures and min(c.from_step for c in result.loop_closures) < 150
+    assert len(result.loop_closure_links) == len(result.loop_closures)
+    with pytest.warns(UserWarning, match="corrected.clf is not written"):  # a 360-beam laser
+        written = write(result, tmp_path / "out", figure=True)
+    assert written["figure"].is_file()

@@ -236,7 +236,7 @@ def test_cli_frame_topic_and_offset_options(
     out = capsys.readouterr().out
     assert "/r/tf r/odom -> r/base_link" in out and "(upside down)" in out
     assert main([*args, "--out", str(tmp_path / "b"), "--laser-offset", "0.1,nope,0"]) == 2
-    assert "expected X,Y,YAW" in capsys.readouterr().err
+    assert "expected three numbers X,Y,ANGLE" in capsys.readouterr().err
 
 
 def test_rigid_transforms_compose_and_invert() -> None:

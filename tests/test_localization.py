@@ -197,3 +197,64 @@ def test_the_localize_command_names_a_missing_map(tmp_path: Path, capsys):
     )
     err = capsys.readouterr().err.strip()
     assert code == 1 and err == f"fusion-slam: error: map not found: {tmp_path / 'none.yaml'}"
+
+
+@pytest.mark.parametrize(
+    ("extra", "expect"),
+    [
+        (["--set", "particles=500"], "unknown LocalizerConfig field(s) particles; known: min_"),
+        (["--set", "min_particles=-5"], "min_particles must be a whole number from 0"),
+        (["--initial-pose", "100,100,0"], "initial_pose (100.0, 100.0) m is not in a free cell"),
+    ],
+)
+def test_localize_mistakes_are_one_line_naming_the_setting(house, tmp_path, capsys, extra, expect):
+    from fusion_slam.cli import main
+
+    _, grid, _ = house
+    grid.save(tmp_path / "house")
+    code = main(
+        [
+            "localize",
+            str(tmp_path / "house.yaml"),
+            "sim:turtlebot3_house",
+            "--duration",
+            "2",
+            "--out",
+            str(tmp_path / "o"),
+            "--quiet",
+            *extra,
+        ]
+    )
+    err = capsys.readouterr().err.strip()
+    assert code == 1 and err.count("\n") == 0 and "Traceback" not in err
+    assert expect in err, err
+    assert str(tmp_path / "house.yaml") not in err  # a setting's fault does not blame the map
+
+
+def test_localize_takes_the_yaml_not_the_pgm_and_a_seed_set_twice(house, tmp_path, capsys):
+    from fusion_slam.cli import main
+
+    _, grid, _ = house
+    grid.save(tmp_path / "house")
+    code = main(["localize", str(tmp_path / "house.pgm"), "sim:turtlebot3_house", "--quiet"])
+    assert code == 1 and "give the map's .yaml" in capsys.readouterr().err
+    code = main(
+        [
+            "localize",
+            str(tmp_path / "house.yaml"),
+            "sim:turtlebot3_house",
+            "--duration",
+            "2",
+            "--seed",
+            "1",
+            "--set",
+            "seed=2",
+            "--out",
+            str(tmp_path / "o"),
+            "--quiet",
+        ]
+    )
+    assert code == 0, capsys.readouterr().err
+    assert '"seed": 2' in (tmp_path / "o" / "summary.json").read_text()
+    with pytest.raises(ValueError, match="not a map_server YAML"):
+        OccupancyGrid.load(tmp_path / "house.pgm")

@@ -157,3 +157,11 @@ def test_a_bad_thread_count_names_the_field(tmp_path: Path, saved: bytes):
     path.write_bytes(saved)
     with pytest.raises(ValueError, match="threads"):
         FusionSlam.load(path, threads=-1)
+
+
+def test_saving_into_a_missing_folder_says_which(tmp_path: Path):
+    slam = FusionSlam(_config(), LASER)
+    with pytest.raises(FileNotFoundError, match=r"there is no folder .*nowhere"):
+        slam.save(tmp_path / "nowhere" / "s.fslam")
+    with pytest.raises(IsADirectoryError, match="it is a folder"):
+        slam.save(tmp_path)

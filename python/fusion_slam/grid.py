@@ -146,6 +146,11 @@ class OccupancyGrid:
         yaml_path = Path(yaml_path)
         try:
             meta = load_yaml(yaml_path.read_text())
+        except UnicodeDecodeError:
+            raise ValueError(
+                f"{yaml_path}: not a map_server YAML (binary content); give the map's .yaml, "
+                "which names its .pgm image"
+            ) from None
         except yaml.YAMLError as exc:
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else "syntax error"
             raise ValueError(f"{yaml_path}: not valid YAML ({first})") from None

@@ -197,6 +197,12 @@ class FusionSlam:
         versioned and checksummed (docs/PERSISTENCE.md).
         """
         target = Path(path)
+        if not target.parent.is_dir():
+            raise FileNotFoundError(
+                f"cannot save the state to {target}: there is no folder {target.parent}"
+            )
+        if target.is_dir():
+            raise IsADirectoryError(f"cannot save the state to {target}: it is a folder")
         data = self._core.save_state()
         partial = target.with_name(f".{target.name}.partial-{os.getpid()}")
         try:

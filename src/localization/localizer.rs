@@ -34,7 +34,7 @@ use rayon::prelude::*;
 use super::distance_field::DistanceField;
 use super::kld::kld_particle_count;
 use crate::config::{ConfigValue, SlamConfig};
-use crate::error::SlamError;
+use crate::error::{Shown, SlamError};
 use crate::laser::LaserGeometry;
 use crate::motion_model::OdometryMotionModel;
 use crate::pool::worker_pool;
@@ -208,10 +208,21 @@ impl LocalizerParams {
             }
             (Slot::Real(r), ConfigValue::Float(f)) => *r = f,
             (Slot::Real(r), ConfigValue::Int(i)) => *r = i as f64,
-            (_, v) => {
+            (slot, v) => {
+                let want = match slot {
+                    Slot::Count(_) => "a whole number from 0 to 4294967295",
+                    Slot::Seed(_) => "a whole number from 0 to 2^64 - 1",
+                    Slot::Real(_) => "a number",
+                };
+                let got = match v {
+                    ConfigValue::Int(i) => i.to_string(),
+                    ConfigValue::Float(f) => f.to_string(),
+                    ConfigValue::Bool(b) => b.to_string(),
+                    ConfigValue::Str(s) => format!("{s:?}"),
+                };
                 return Err(SlamError::config(format!(
-                    "localizer setting {name} cannot be {v:?}"
-                )))
+                    "localizer setting {name} must be {want}, got {got}"
+                )));
             }
         }
         Ok(())
@@ -374,8 +385,18 @@ impl Localizer {
         initial_pose: Option<Pose2>,
     ) -> Result<Self, SlamError> {
         params.validate()?;
-        if initial_pose.is_some_and(|p| !p.is_finite()) {
-            return Err(SlamError::config("initial_pose must be finite"));
+        if let Some(p) = initial_pose {
+            if !p.is_finite() {
+                return Err(SlamError::config("initial_pose must be finite"));
+            }
+            if !field.is_free(p.x, p.y) {
+                return Err(SlamError::config(format!(
+                    "initial_pose ({}, {}) m is not in a free cell of the map: give a pose in \
+                     its free space, or none for a global localization",
+                    Shown(p.x),
+                    Shown(p.y)
+                )));
+            }
         }
         let pool = worker_pool(params.threads)?;
         let mut loc = Self {

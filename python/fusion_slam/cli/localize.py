@@ -61,8 +61,18 @@ def command(args: argparse.Namespace) -> int:
     check_out_dir(out)
     if args.scan_latency != "auto":
         raise InputError("--scan-latency is not used by localize: the localizer takes no latency")
+    from dataclasses import fields
+
+    known = [f.name for f in fields(LocalizerConfig)]
+    settings = {"seed": args.seed, "threads": args.threads, **dict(args.set)}
+    unknown = sorted(set(settings) - set(known))
+    if unknown:
+        raise InputError(
+            f"--set: unknown LocalizerConfig field(s) {', '.join(unknown)}; known: "
+            f"{', '.join(known)}"
+        )
     try:
-        config = LocalizerConfig(seed=args.seed, threads=args.threads, **dict(args.set))
+        config = LocalizerConfig(**settings)
     except TypeError as exc:
         raise InputError(f"--set: {exc}") from None
     sim_seed = args.seed if args.sim_seed is None else args.sim_seed

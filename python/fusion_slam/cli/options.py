@@ -73,7 +73,7 @@ def pose_triple(text: str) -> tuple[float, float, float]:
         values = []
     if len(values) != 3 or not all(math.isfinite(v) for v in values):
         raise argparse.ArgumentTypeError(
-            f"expected X,Y,YAW (three numbers: metres, metres, radians), got {text!r}"
+            f"expected three numbers X,Y,ANGLE (metres, metres, radians), got {text!r}"
         )
     return (values[0], values[1], values[2])
 

@@ -14,7 +14,7 @@ from fusion_slam.cli.options import (
     progress_wanted,
 )
 from fusion_slam.cli.output import Notes, check_out_dir, write_before_printing
-from fusion_slam.pipeline import PipelineResult, run_pipeline
+from fusion_slam.pipeline import InputError, PipelineResult, run_pipeline
 from fusion_slam.pipeline.report import format_table, result_table, run_rows
 
 
@@ -63,6 +63,11 @@ def _print_run(result: PipelineResult) -> None:
 def command(args: argparse.Namespace) -> int:
     """Runs ``fusion-slam run`` with the parsed ``args``; returns the exit code."""
     check_out_dir(Path(args.out))
+    if args.save:
+        save = Path(args.save)
+        if save.is_dir():
+            raise InputError(f"--save {save} is a folder; give a file name, e.g. {save}/run.fslam")
+        check_out_dir(save.parent)  # created at the end if missing, as --out is
     note = Notes(not progress_wanted(args))
     note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
     result = run_pipeline(

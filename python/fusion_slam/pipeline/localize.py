@@ -89,12 +89,15 @@ def load_map(path: str | os.PathLike[str]) -> tuple[OccupancyGrid, LaserSpec | N
     p = Path(path)
     if not p.exists():
         raise InputError(f"map not found: {p}")
+    if p.suffix.lower() == ".pgm":
+        raise InputError(f"{p}: give the map's .yaml (map_server), which names this image")
     try:
         if p.suffix.lower() in (".yaml", ".yml"):
             return OccupancyGrid.load(p), None
         slam = FusionSlam.load(p)
     except (OSError, ValueError) as exc:
-        raise InputError(f"cannot read the map {p}: {exc}") from None
+        text = str(exc)
+        raise InputError(text if text.startswith(str(p)) else f"{p}: {text}") from None
     return slam.map(), slam.laser
 
 
@@ -114,7 +117,9 @@ def run_localization(
     try:
         loc = Localizer(grid, source.laser, config, initial_pose=initial_pose)
     except ValueError as exc:
-        raise InputError(f"{map_path}: {exc}") from None
+        # The map's faults name the map; the settings' and the pose's name themselves.
+        where = f"{map_path}: " if "localization map" in str(exc) else ""
+        raise InputError(f"{where}{exc}") from None
     stamps = monotone_stamps(source.stamps)
     poses = np.empty((len(source.scans), 3))
     updates = 0

@@ -238,13 +238,7 @@ def write_outputs(
         if truth is not None:
             tracks["true"] = truth
         tracks[f"{result.method} estimate"] = result.poses
-        links = [
-            (
-                (float(result.poses[c.from_step, 0]), float(result.poses[c.from_step, 1])),
-                (float(result.poses[c.to_step, 0]), float(result.poses[c.to_step, 1])),
-            )
-            for c in result.loop_closures
-        ]
+        links = list(result.loop_closure_links)
         written["figure"] = save_map_figure(
             out / "map.png",
             MapPanel(

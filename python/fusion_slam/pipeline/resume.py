@@ -61,7 +61,9 @@ class Continuation:
             out.append(
                 "the input's first odometry reading is far from the saved filter's last one "
                 f"(over {SAME_FRAME_M:g} m or {SAME_FRAME_RAD:g} rad): taken as a new odometry "
-                "frame, with the robot starting where the filter left it"
+                "frame, assuming the robot starts where the filter left it; if it does not (a "
+                "simulated route starts at its spawn again), the map will be corrupted: find "
+                "the robot with `fusion-slam localize` first"
             )
         return out
 

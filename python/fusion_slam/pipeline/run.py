@@ -9,6 +9,7 @@ import time
 import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -74,7 +75,12 @@ class PipelineResult:
         true_grid: the true occupancy grid at the map's resolution (simulator), or ``None``.
         latency_estimate: the scan latency estimate the run used (``config.scan_latency``),
             or ``None`` when the latency was given or known.
-        loop_closures: the loop closures the filter accepted (``config.loop_closure``).
+        loop_closures: the loop closures the filter accepted (``config.loop_closure``); their
+            steps count from the filter's first step (a resumed filter's include the saved
+            run's steps).
+        loop_closure_links: each closure's two positions ((x, y), (x, y)) metres, from the
+            filter's whole trajectory (for a resumed run the older one may lie in the saved
+            part).
     """
 
     source: Source
@@ -94,6 +100,7 @@ class PipelineResult:
     true_grid: OccupancyGrid | None = None
     latency_estimate: LatencyEstimate | None = None
     loop_closures: tuple[LoopClosure, ...] = ()
+    loop_closure_links: tuple[tuple[tuple[float, float], tuple[float, float]], ...] = ()
 
     @property
     def scans(self) -> int:
@@ -259,6 +266,7 @@ def _refuse_with_resume(**given: object) -> None:
         "config_file": "--config",
         "overrides": "--set / --loop-closure",
         "scan_latency": "--scan-latency",
+        "seed": "--seed (the saved filter keeps its seed; --sim-seed sets the simulator's)",
     }
     clash = [
         names[k]
@@ -351,6 +359,7 @@ def run_pipeline(
             config_file=config_file,
             overrides=overrides,
             scan_latency=scan_latency,
+            seed=seed or None,
         )
         resumed = load_state(resume, threads)
         method = resumed.config.method
@@ -405,10 +414,20 @@ def run_pipeline(
     slam, log, wall = run_filter(source, config, progress=progress, label=label, slam=resumed)
     if save is not None:
         try:
+            Path(save).parent.mkdir(parents=True, exist_ok=True)
             slam.save(save)
         except OSError as exc:
             raise InputError(f"cannot write the state file {save}: {exc}") from None
-    poses = np.ascontiguousarray(slam.trajectory()[earlier_steps:, 1:4])
+    whole = slam.trajectory()
+    poses = np.ascontiguousarray(whole[earlier_steps:, 1:4])
+    closures = tuple(slam.loop_closures())
+    links = tuple(
+        (
+            (float(whole[c.from_step, 1]), float(whole[c.from_step, 2])),
+            (float(whole[c.to_step, 1]), float(whole[c.to_step, 2])),
+        )
+        for c in closures
+    )
     start = source.truth[0] if source.truth is not None else source.scan_odometry[0]
     odometry = odometry_from(start, source.scan_odometry)
     metrics, odometry_metrics = (
@@ -452,5 +471,6 @@ def run_pipeline(
         map_accuracy=accuracy,
         true_grid=true_grid,
         latency_estimate=latency_estimate,
-        loop_closures=tuple(slam.loop_closures()),
+        loop_closures=closures,
+        loop_closure_links=links,
     )
