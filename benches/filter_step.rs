@@ -1,39 +1,30 @@
-//! Time per processed scan of the three filters: 180 beams over 180° (like the intel and aces
-//! logs), 30 particles, in a synthetic 20 m × 12 m office of walls and boxes.
+//! Time per processed scan: the three filters at 30 particles, and `fusion` at 30 and 100
+//! particles on one thread; 180 beams over 180° (like the intel and aces logs), in the core's
+//! synthetic 20 m × 12 m office of walls and boxes. Each figure is per 20 processed scans.
 //!
 //! `cargo bench -p fusion_slam_benches --bench filter_step` (the office comes from the core's
-//! `synthetic` feature); set `FUSION_SLAM_THREADS` to fix the thread count.
+//! `synthetic` feature); set `FUSION_SLAM_THREADS` to fix the thread count of the first group.
 
-use std::f64::consts::PI;
-
-use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use criterion::{criterion_group, criterion_main, Criterion};
 use fusion_slam::synthetic::Room;
-use fusion_slam::{LaserGeometry, Method, Pose2, SlamConfig, SlamFilter};
+use fusion_slam::{Method, SlamConfig};
 
-fn laser() -> LaserGeometry {
-    LaserGeometry::new(-PI / 2.0, PI / 180.0, 180, 0.0, 30.0, Pose2::IDENTITY).unwrap()
-}
+#[path = "drive.rs"]
+mod drive;
+use drive::{drive, time_steps};
 
-/// Scans along a corridor drive, one per 0.25 m, with 2 % odometry scale error.
-fn drive(office: &Room, n: usize) -> Vec<(Vec<f64>, Pose2)> {
-    let l = laser();
-    let mut out = Vec::new();
-    for i in 0..n {
-        let x = 1.0 + 0.25 * i as f64;
-        let truth = Pose2::new(
-            x,
-            6.0 + 0.3 * (i as f64 * 0.3).sin(),
-            0.1 * (i as f64 * 0.2).sin(),
-        );
-        let ranges = office.scan(&l, &truth);
-        out.push((ranges, Pose2::new(truth.x * 1.02, truth.y, truth.theta)));
+fn config(method: Method, particles: usize, threads: usize) -> SlamConfig {
+    SlamConfig {
+        method,
+        particles,
+        threads,
+        linear_update: 0.2,
+        ..SlamConfig::default()
     }
-    out
 }
 
-fn bench(c: &mut Criterion) {
-    let office = Room::office();
-    let frames = drive(&office, 60);
+fn methods(c: &mut Criterion) {
+    let frames = drive(&Room::office(), 60);
     let threads = std::env::var("FUSION_SLAM_THREADS")
         .ok()
         .and_then(|s| s.parse().ok())
@@ -45,36 +36,21 @@ fn bench(c: &mut Criterion) {
         ("gmapping", Method::Gmapping),
         ("fusion", Method::Fusion),
     ] {
-        let config = SlamConfig {
-            method,
-            particles: 30,
-            threads,
-            linear_update: 0.2,
-            ..SlamConfig::default()
-        };
-        // Each iteration takes a filter that has mapped the first 40 scans (built fresh, not
-        // timed) and processes the next 20.
-        group.bench_function(name, |b| {
-            b.iter_batched(
-                || {
-                    let mut f = SlamFilter::new(config.clone(), laser(), None).unwrap();
-                    for (i, (r, o)) in frames[..40].iter().enumerate() {
-                        f.step(r, *o, i as f64).unwrap();
-                    }
-                    f
-                },
-                |mut f| {
-                    for (i, (r, o)) in frames[40..].iter().enumerate() {
-                        f.step(r, *o, 40.0 + i as f64).unwrap();
-                    }
-                    f
-                },
-                BatchSize::PerIteration,
-            )
-        });
+        time_steps(&mut group, name, &config(method, 30, threads), &frames);
     }
     group.finish();
 }
 
-criterion_group!(benches, bench);
+fn particles(c: &mut Criterion) {
+    let frames = drive(&Room::office(), 60);
+    let mut group = c.benchmark_group("processed_scan_180_beams_fusion");
+    group.sample_size(10);
+    for n in [30, 100] {
+        let name = format!("{n}_particles_1_thread");
+        time_steps(&mut group, &name, &config(Method::Fusion, n, 1), &frames);
+    }
+    group.finish();
+}
+
+criterion_group!(benches, methods, particles);
 criterion_main!(benches);

@@ -1,13 +1,12 @@
 //! The hot path's pieces one at a time (issue 18): one beam-endpoint evaluation of a 180-beam
 //! and of a 360-beam scan, one scan match, the K-sample fused proposal of one particle, a
-//! resampling with map sharing (and the map update that copies the shared tiles), and a whole
-//! processed scan at 30 and 100 particles.
+//! resampling with map sharing (and the map update that copies the shared tiles). Whole
+//! processed scans at 30 and 100 particles are `filter_step`'s second group.
 //!
 //! `cargo bench -p fusion_slam_benches --bench hot_path`. The world is the core's synthetic
 //! 20 m × 12 m office; the maps are built at the true poses of a drive through it, with the
 //! filter's default settings (`SlamConfig::default()`).
 
-use std::f64::consts::PI;
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
@@ -20,29 +19,11 @@ use fusion_slam::rng::Rng;
 use fusion_slam::scan_matcher::match_scan;
 use fusion_slam::synthetic::Room;
 use fusion_slam::trajectory::ParticlePath;
-use fusion_slam::{
-    LaserGeometry, Method, OccupancyGrid, Pose2, PreparedScan, SlamConfig, SlamFilter,
-};
+use fusion_slam::{LaserGeometry, Method, OccupancyGrid, Pose2, PreparedScan, SlamConfig};
 
-/// A 180-beam laser over 180° (like the intel and aces logs), 30 m.
-fn laser180() -> LaserGeometry {
-    LaserGeometry::new(-PI / 2.0, PI / 180.0, 180, 0.0, 30.0, Pose2::IDENTITY).unwrap()
-}
-
-/// A 360-beam laser over 360° (the simulator's 30 m preset class).
-fn laser360() -> LaserGeometry {
-    LaserGeometry::new(-PI, PI / 180.0, 360, 0.0, 30.0, Pose2::IDENTITY).unwrap()
-}
-
-/// The true pose of scan `i` of a drive along the office's middle corridor, 0.25 m apart.
-fn truth(i: usize) -> Pose2 {
-    let t = i as f64;
-    Pose2::new(
-        1.0 + 0.25 * t,
-        6.0 + 0.3 * (t * 0.3).sin(),
-        0.1 * (t * 0.2).sin(),
-    )
-}
+#[path = "drive.rs"]
+mod drive;
+use drive::{laser180, laser360, truth};
 
 /// The office mapped from the first `n` poses of the drive with `laser`, and the scan of
 /// pose `n` prepared as the filter prepares it.
@@ -137,53 +118,5 @@ fn pieces(c: &mut Criterion) {
     group.finish();
 }
 
-/// Scans along the drive with 2 % odometry scale error, as `filter_step` has them.
-fn drive(office: &Room, n: usize) -> Vec<(Vec<f64>, Pose2)> {
-    let l = laser180();
-    (0..n)
-        .map(|i| {
-            let t = truth(i);
-            (office.scan(&l, &t), Pose2::new(t.x * 1.02, t.y, t.theta))
-        })
-        .collect()
-}
-
-fn steps(c: &mut Criterion) {
-    let office = Room::office();
-    let frames = drive(&office, 60);
-    let mut group = c.benchmark_group("processed_scan_180_beams_fusion");
-    group.sample_size(10);
-    for particles in [30, 100] {
-        let config = SlamConfig {
-            method: Method::Fusion,
-            particles,
-            threads: 1,
-            linear_update: 0.2,
-            ..SlamConfig::default()
-        };
-        // Each iteration takes a filter that has mapped the first 40 scans (not timed) and
-        // processes the next 20; the figure is per 20 processed scans.
-        group.bench_function(format!("{particles}_particles_1_thread"), |b| {
-            b.iter_batched(
-                || {
-                    let mut f = SlamFilter::new(config.clone(), laser180(), None).unwrap();
-                    for (i, (r, o)) in frames[..40].iter().enumerate() {
-                        f.step(r, *o, i as f64).unwrap();
-                    }
-                    f
-                },
-                |mut f| {
-                    for (i, (r, o)) in frames[40..].iter().enumerate() {
-                        f.step(r, *o, 40.0 + i as f64).unwrap();
-                    }
-                    f
-                },
-                BatchSize::PerIteration,
-            )
-        });
-    }
-    group.finish();
-}
-
-criterion_group!(benches, pieces, steps);
+criterion_group!(benches, pieces);
 criterion_main!(benches);
