@@ -5,7 +5,6 @@ use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyBytes, PyDict, PyInt};
-use std::sync::Mutex;
 
 use fusion_slam::config::{self, ConfigValue, FieldKind, SlamConfig};
 use fusion_slam::diagnostics::{DiagnosticValue, StepDiagnostics};
@@ -16,6 +15,7 @@ use fusion_slam::trajectory::Between;
 use fusion_slam::SlamError;
 
 use crate::error::{guarded, slam_err};
+use crate::shared::Shared;
 
 /// `value` as a `T`; `name` (e.g. "config seed") and `what` ("an int") say in the error what
 /// was expected.
@@ -170,33 +170,25 @@ pub(crate) type ParticleArrays<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyA
 
 /// The particle filter (see `fusion_slam.FusionSlam`, which wraps it).
 ///
-/// The filter sits behind a mutex, so the object can be shared between threads: a step holds
-/// it for its whole run (with the GIL released), and every other call waits for it, also
-/// without the GIL, so a reader never sees a step half done and never raises. Two threads
-/// stepping one filter are serialised in the order they get the lock.
+/// The filter is [`Shared`] between threads: reads wait for a step, never raise.
 #[pyclass(name = "Filter", module = "fusion_slam._core", frozen)]
 pub struct PyFilter {
-    inner: Mutex<SlamFilter>,
+    inner: Shared<SlamFilter>,
 }
 
 impl PyFilter {
     fn of(filter: SlamFilter) -> Self {
         Self {
-            inner: Mutex::new(filter),
+            inner: Shared::new(filter),
         }
     }
 
-    /// Runs `f` on the filter once the lock is free, waiting without the GIL. A panic inside
-    /// `f` is caught before the guard is dropped, so the lock is never poisoned by it.
     fn with<T: Send>(
         &self,
         py: Python<'_>,
         f: impl FnOnce(&mut SlamFilter) -> PyResult<T> + Send,
     ) -> PyResult<T> {
-        py.detach(|| {
-            let mut filter = self.inner.lock().unwrap_or_else(|e| e.into_inner());
-            guarded(|| f(&mut filter))
-        })
+        self.inner.with(py, f)
     }
 }
 

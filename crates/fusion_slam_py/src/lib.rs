@@ -7,6 +7,7 @@ use pyo3::prelude::*;
 mod error;
 mod filter;
 mod localizer;
+mod shared;
 mod sim;
 
 #[pymodule]

@@ -1,8 +1,6 @@
 //! `_core.Localizer`: Monte Carlo localization on a frozen map (see
 //! `fusion_slam.Localizer`, which wraps it).
 
-use std::sync::Mutex;
-
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2};
 use pyo3::prelude::*;
@@ -14,11 +12,12 @@ use fusion_slam::pose::Pose2;
 
 use crate::error::{guarded, slam_err};
 use crate::filter::{get, laser_geometry, pose_tuple, py_value, LaserTuple, ParticleArrays};
+use crate::shared::Shared;
 
-/// The localizer behind a mutex, as `_core.Filter` (reads wait for a step).
+/// The localizer, [`Shared`] between threads as `_core.Filter` is.
 #[pyclass(name = "Localizer", module = "fusion_slam._core", frozen)]
 pub struct PyLocalizer {
-    inner: Mutex<Localizer>,
+    inner: Shared<Localizer>,
 }
 
 /// `_core.LOCALIZER_DEFAULTS`: every localizer setting's default, in order.
@@ -52,10 +51,7 @@ impl PyLocalizer {
         py: Python<'_>,
         f: impl FnOnce(&mut Localizer) -> PyResult<T> + Send,
     ) -> PyResult<T> {
-        py.detach(|| {
-            let mut loc = self.inner.lock().unwrap_or_else(|e| e.into_inner());
-            guarded(|| f(&mut loc))
-        })
+        self.inner.with(py, f)
     }
 }
 
@@ -90,7 +86,7 @@ impl PyLocalizer {
             })
         })
         .map(|inner| Self {
-            inner: Mutex::new(inner),
+            inner: Shared::new(inner),
         })
     }
 
