@@ -24,7 +24,7 @@ from fusion_slam import _core
 from fusion_slam._numbers import as_float
 from fusion_slam.grid import OccupancyGrid
 from fusion_slam.laser import LaserSpec
-from fusion_slam.slam import ParticleSet, Pose
+from fusion_slam.slam import ParticleSet, Pose, core_laser
 
 __all__ = ["Localizer", "LocalizerConfig", "LocalizerDiagnostics"]
 
@@ -190,20 +190,9 @@ class Localizer:
                 "poses in a frame aligned with its cells"
             )
         init = None if initial_pose is None else _pose_of(initial_pose, "initial_pose")
-        x, y, t = laser.offset
-        geometry = (
-            laser.angle_min,
-            laser.angle_increment,
-            laser.count,
-            laser.range_min,
-            laser.range_max,
-            x,
-            y,
-            t,
-        )
         data = np.ascontiguousarray(map.data, dtype=np.int8)
         self._core = _core.Localizer(
-            data, map.resolution, (ox, oy), geometry, config.to_dict(), init
+            data, map.resolution, (ox, oy), core_laser(laser), config.to_dict(), init
         )
         self._config = config
         self._laser = laser

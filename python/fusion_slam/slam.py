@@ -105,8 +105,8 @@ class Diagnostics:
     """Index of the best particle."""
 
 
-def _geometry(laser: LaserSpec) -> tuple[float, float, int, float, float, float, float, float]:
-    """The laser as the core takes it."""
+def core_laser(laser: LaserSpec) -> tuple[float, float, int, float, float, float, float, float]:
+    """The laser as the core takes it (``_core.Filter`` and ``_core.Localizer``)."""
     x, y, yaw = laser.offset
     return (
         laser.angle_min,
@@ -169,7 +169,7 @@ class FusionSlam:
         init = None if initial_pose is None else _as_pose(initial_pose, "initial_pose")
         self._config = config
         self._laser = laser
-        self._core = _core.Filter(config.to_dict(), _geometry(laser), init)
+        self._core = _core.Filter(config.to_dict(), core_laser(laser), init)
         self._initial_pose = Pose(*init) if init is not None else Pose(0.0, 0.0, 0.0)
 
     def __copy__(self) -> FusionSlam:
@@ -320,7 +320,7 @@ class FusionSlam:
             t = as_float(stamp)
         # The core checks the rest (the beam count, finite odometry and stamp, stamps that do
         # not decrease, a map within bounds) before it changes anything.
-        geometry = None if new_laser is None else _geometry(new_laser)
+        geometry = None if new_laser is None else core_laser(new_laser)
         x, y, th = self._core.step(np.ascontiguousarray(arr, dtype=np.float64), o, t, geometry)
         if new_laser is not None:
             self._laser = new_laser
