@@ -77,6 +77,11 @@ pub struct SlamConfig {
     pub iterations: u32,
     /// A match scoring at or below this fails (slam_gmapping `minimumScore`).
     pub min_score: f64,
+    /// Beyond the paper: where the scan's surface normals constrain one direction `ρ` times as
+    /// much as the other, the match's move along the weak direction is scaled by
+    /// `ρ²/(ρ² + degenerate_ratio²)` and the odometry's prediction kept there (a corridor;
+    /// see [`crate::degeneracy`]). 0: the paper's matcher.
+    pub degenerate_ratio: f64,
 
     /// Odometry model α1 (rotation from rotation), rad²/rad² [(stt/2)²].
     pub alpha1: f64,
@@ -171,6 +176,7 @@ impl Default for SlamConfig {
             angular_step: 0.05,
             iterations: 5,
             min_score: 0.0,
+            degenerate_ratio: 0.0,
             alpha1: 0.01,
             alpha2: 0.0025,
             alpha3: 0.0025,
@@ -360,6 +366,14 @@ pub const FIELDS: &[Field] = &[
     field!(angular_step, Float, Bounds::Positive),
     field!(iterations, U32, ints(0, MAX_ITERATIONS as i128)),
     field!(min_score, Float, Bounds::Finite),
+    field!(
+        degenerate_ratio,
+        Float,
+        Bounds::NonNegativeAtMost {
+            most: 1.0,
+            unit: ""
+        }
+    ),
     field!(alpha1, Float, Bounds::NonNegative),
     field!(alpha2, Float, Bounds::NonNegative),
     field!(alpha3, Float, Bounds::NonNegative),

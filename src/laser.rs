@@ -1,6 +1,7 @@
 //! Laser geometry (beam angles, valid range interval, mounting pose) and the prepared scan the
 //! filter works on (beam endpoints in the laser frame, computed once per scan).
 
+use crate::degeneracy::NormalScatter;
 use crate::error::{Shown, SlamError};
 use crate::pose::Pose2;
 
@@ -171,6 +172,11 @@ pub struct PreparedScan {
     /// Ends of beams that only clear free space (returns beyond the usable range, and no-returns
     /// when enabled), cut at the usable range; laser frame, metres.
     pub free_points: Vec<[f64; 2]>,
+    /// The scatter of the hits' surface normals: which direction the scan barely constrains.
+    /// Only the proposal reads it, on the step's own scan; a state file does not store it (a
+    /// loaded scan has the default, which corrects nothing).
+    #[serde(skip)]
+    pub scatter: NormalScatter,
 }
 
 impl PreparedScan {
@@ -205,6 +211,7 @@ impl PreparedScan {
                     .push([max_usable_range * c, max_usable_range * s]);
             }
         }
+        scan.scatter = NormalScatter::of(&scan.hit_points);
         scan
     }
 

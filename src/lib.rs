@@ -10,7 +10,8 @@
 //!   [`particle`] (one hypothesis: pose, weights, map, path) and [`pool`] (the worker threads).
 //! - The hot path, in the order a processed scan runs through it: [`proposal`] (each
 //!   particle's proposal draw: motion sample, scan match, the fused K-sample proposal and
-//!   weight), [`scan_matcher`] (the hill-climbing scan matcher), [`likelihood`] (the
+//!   weight), [`scan_matcher`] (the hill-climbing scan matcher), [`degeneracy`] (keeping
+//!   the odometry along a direction the scan cannot see), [`likelihood`] (the
 //!   beam-endpoint likelihood and matcher score), [`motion_model`] (the odometry motion model),
 //!   [`resampling`] (when each filter resamples, the resamplers, N_e and SV) and
 //!   [`map_update`] (writing a scan into a particle's map).
@@ -33,6 +34,7 @@
 #![warn(missing_docs)]
 
 pub mod config;
+pub mod degeneracy;
 pub mod diagnostics;
 pub mod error;
 pub mod filter;

@@ -19,7 +19,7 @@ use crate::motion_model::OdometryMotionModel;
 use crate::particle::Particle;
 use crate::pose::{wrap_angle, Pose2};
 use crate::rng::Rng;
-use crate::scan_matcher::{match_scan, MatcherParams};
+use crate::scan_matcher::{match_scan, MatchResult, MatcherParams};
 
 /// Offsets `(dx, dy, dθ)` of the K sample poses around x̂ (world axes, metres, radians).
 #[derive(Clone, Debug)]
@@ -217,6 +217,8 @@ pub struct Proposal {
     pub fused_weight: bool,
     /// slam_gmapping's `ogain`: the log-likelihoods are divided by `ogain × particles`.
     pub observation_gain: f64,
+    /// The reference ratio ρ₀ of [`crate::degeneracy::NormalScatter::constrain`] (0: the match is kept).
+    pub degenerate_ratio: f64,
 }
 
 impl Proposal {
@@ -259,6 +261,32 @@ impl Proposal {
             fused_proposal: config.fused_proposal,
             fused_weight: config.fused_weight,
             observation_gain: config.observation_gain,
+            degenerate_ratio: config.degenerate_ratio,
+        }
+    }
+
+    /// The match with its move along the scan's weak direction taken back toward the
+    /// prediction ([`crate::degeneracy::NormalScatter::constrain`]), re-evaluated there; unchanged when
+    /// `degenerate_ratio` is 0 or the scan constrains both directions.
+    fn keep_prediction_where_degenerate(
+        &self,
+        m: MatchResult,
+        predicted: &Pose2,
+        particle: &Particle,
+        scan: &PreparedScan,
+        offset: &Pose2,
+    ) -> MatchResult {
+        let pose = scan
+            .scatter
+            .constrain(predicted, &m.pose, offset.theta, self.degenerate_ratio);
+        if pose == m.pose {
+            return m;
+        }
+        let evaluation = evaluate_robot_pose(&self.model, &particle.grid, scan, offset, &pose);
+        MatchResult {
+            pose,
+            evaluation,
+            ..m
         }
     }
 
@@ -297,6 +325,8 @@ impl Proposal {
                 ..ProposalOutcome::at(predicted, &ev, gain)
             };
         }
+        let odometry = particle.pose.compose(u);
+        let m = self.keep_prediction_where_degenerate(m, &odometry, particle, scan, offset);
         if self.method == Method::Gmapping {
             return ProposalOutcome::at(m.pose, &m.evaluation, gain);
         }

@@ -87,6 +87,11 @@ class SlamConfig:
     """Scan matcher's step halvings before it stops [iterations]."""
     min_score: float = 0.0
     """A scan match scoring at or below this fails; the motion sample is kept [minimumScore]."""
+    degenerate_ratio: float = 0.0
+    """Beyond the paper: where the scan's surface normals constrain one direction only ``ρ``
+    times as much as the other (a corridor), the match's move along the weak direction is
+    scaled by ``ρ²/(ρ² + degenerate_ratio²)``, keeping the odometry there. 0 is the paper's
+    matcher (docs/ALGORITHM.md, "Degenerate scans")."""
 
     alpha1: float = 0.01
     """Odometry model: rotation noise from rotation, rad²/rad² [(stt/2)²]."""
