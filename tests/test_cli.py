@@ -691,11 +691,11 @@ def test_particle_count_error_names_the_bound(capsys, value):
 
 
 def test_set_reads_exponent_floats(capsys):
-    from fusion_slam.cli.options import _assignment
+    from fusion_slam.cli.options import parse_assignment
 
-    assert _assignment("linear_update=1e-1") == ("linear_update", 0.1)
-    assert _assignment("scan_latency=2E-3") == ("scan_latency", 0.002)
-    assert _assignment("method=rbpf") == ("method", "rbpf")
+    assert parse_assignment("linear_update=1e-1") == ("linear_update", 0.1)
+    assert parse_assignment("scan_latency=2E-3") == ("scan_latency", 0.002)
+    assert parse_assignment("method=rbpf") == ("method", "rbpf")
 
 
 def test_eval_on_a_directory_says_so(capsys, tmp_path):

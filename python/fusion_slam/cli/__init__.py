@@ -1,4 +1,5 @@
-"""The ``fusion-slam`` command line: ``demo``, ``run``, ``eval``, ``compare`` and ``localize``.
+"""The ``fusion-slam`` command line: ``demo``, ``run``, ``compare``, ``sweep``, ``eval`` and
+``localize``.
 
 Results go to stdout, progress and notes to stderr. A user mistake (missing file, wrong format,
 bad parameter, unknown world) prints one line ``fusion-slam: error: ...`` on stderr and exits

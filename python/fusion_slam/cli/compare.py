@@ -30,7 +30,7 @@ def add_parser(commands: Any) -> None:
     compare.add_argument("input", metavar="INPUT", help=input_help())
     compare.add_argument(
         "--methods",
-        type=_method_list,
+        type=method_list,
         default=["rbpf", "gmapping", "fusion"],
         metavar="LIST",
         help=f"comma-separated methods from {', '.join(METHODS)} (default: rbpf,gmapping,fusion)",
@@ -39,7 +39,7 @@ def add_parser(commands: Any) -> None:
     compare.set_defaults(handler=command)
 
 
-def _method_list(text: str) -> list[str]:
+def method_list(text: str) -> list[str]:
     methods = [m.strip() for m in text.split(",") if m.strip()]
     unknown = [m for m in methods if m not in METHODS]
     if not methods:

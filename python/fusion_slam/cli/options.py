@@ -24,7 +24,22 @@ class Parser(argparse.ArgumentParser):
         raise UsageError(f"{message} (see '{self.prog} --help')")
 
 
-def _whole_number(minimum: int) -> Callable[[str], int]:
+def seed_list(text: str) -> list[int]:
+    """``"0-3,7"`` → ``[0, 1, 2, 3, 7]``, for ``--seeds``."""
+    from fusion_slam.pipeline.sweep import iter_seeds
+
+    try:
+        seeds = list(iter_seeds(text))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"bad seed list {text!r}: {exc}") from None
+    if not seeds:
+        raise argparse.ArgumentTypeError("no seed given")
+    if min(seeds) < 0:
+        raise argparse.ArgumentTypeError(f"seeds must be >= 0, got {text!r}")
+    return seeds
+
+
+def whole_number(minimum: int) -> Callable[[str], int]:
     """An argparse type: an int >= ``minimum``."""
 
     def parse(text: str) -> int:
@@ -101,7 +116,7 @@ def _route(text: str) -> str | list[tuple[float, float]]:
     return points
 
 
-def _assignment(text: str) -> tuple[str, Any]:
+def parse_assignment(text: str) -> tuple[str, Any]:
     import yaml
 
     from fusion_slam.yaml_numbers import load_yaml
@@ -152,7 +167,7 @@ def _add_filter_options(p: argparse.ArgumentParser, *, particles_default: int | 
     p.add_argument(
         "--particles",
         metavar="N",
-        type=_whole_number(1),
+        type=whole_number(1),
         default=particles_default,
         help=f"number of particles (default: {default})",
     )
@@ -166,14 +181,14 @@ def _add_filter_options(p: argparse.ArgumentParser, *, particles_default: int | 
     p.add_argument(
         "--seed",
         metavar="N",
-        type=_whole_number(0),
+        type=whole_number(0),
         default=None,
         help="random seed (default: the config file's, else 0)",
     )
     p.add_argument(
         "--threads",
         metavar="N",
-        type=_whole_number(0),
+        type=whole_number(0),
         default=None,
         help="worker threads, 0 = one per core (default); results do not depend on it",
     )
@@ -199,7 +214,7 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
     g.add_argument(
         "--set",
         metavar="NAME=VALUE",
-        type=_assignment,
+        type=parse_assignment,
         action="append",
         default=[],
         help="set a SlamConfig field, e.g. --set linear_update=0.5 (repeatable; overrides all)",
@@ -221,7 +236,7 @@ def _add_advanced_options(p: argparse.ArgumentParser, *, bag_options: bool) -> N
     g.add_argument(
         "--sim-seed",
         metavar="N",
-        type=_whole_number(0),
+        type=whole_number(0),
         help="simulator seed (sim: inputs; default: --seed, else 0)",
     )
     if bag_options:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from fusion_slam.cli import compare, demo, evaluate, localize, run
+from fusion_slam.cli import compare, demo, evaluate, localize, run, sweep
 from fusion_slam.cli.options import PROG, Parser
 
 
@@ -19,6 +19,7 @@ def build_parser() -> argparse.ArgumentParser:
         "  fusion-slam run intel.clf.bz2 --relations intel.relations --out out/intel\n"
         "  fusion-slam run sim:turtlebot3_house --method gmapping --particles 30\n"
         "  fusion-slam compare sim:turtlebot3_house --methods rbpf,gmapping,fusion --out cmp\n"
+        "  fusion-slam sweep intel.clf.bz2 aces.clf.bz2 --methods gmapping,fusion --seeds 0-23\n"
         "  fusion-slam eval out/intel/trajectory.tum --relations intel.relations\n"
         "  fusion-slam localize out/house/map.yaml sim:turtlebot3_house --out loc\n\n"
         "Run 'fusion-slam COMMAND --help' for a command's options.",
@@ -29,6 +30,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     commands.required = True
-    for command in (demo, run, compare, evaluate, localize):
+    for command in (demo, run, compare, sweep, evaluate, localize):
         command.add_parser(commands)
     return parser
