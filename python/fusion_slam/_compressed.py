@@ -17,7 +17,12 @@ _BZIP2_MAGIC = b"BZh"
 
 
 class DamagedFileError(ValueError):
-    """A compressed file is damaged or cut short; the message names the last good line."""
+    """A compressed file is damaged or cut short; the message names the last good line,
+    ``lineno`` (0 when none was read)."""
+
+    def __init__(self, message: str, lineno: int = 0) -> None:
+        super().__init__(message)
+        self.lineno = lineno
 
 
 def numbered_lines(
@@ -30,8 +35,9 @@ def numbered_lines(
         for lineno, line in enumerate(stream, start=1):
             yield lineno, line
     except (EOFError, OSError, zlib.error) as exc:
+        where = f"after line {lineno}" if lineno else "before its first complete line"
         raise DamagedFileError(
-            f"{path}: the file is damaged or cut short after line {lineno}: {exc}"
+            f"{path}: the file is damaged or cut short {where}: {exc}", lineno
         ) from None
 
 

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from fusion_slam.cli.options import (
     add_run_options,
     input_help,
     open_input,
+    out_dir,
     pipeline_kwargs,
     progress_wanted,
 )
@@ -55,9 +55,10 @@ def method_list(text: str) -> list[str]:
 
 def command(args: argparse.Namespace) -> int:
     """Runs ``fusion-slam compare`` with the parsed ``args``; returns the exit code."""
-    check_out_dir(Path(args.out))
+    out = out_dir(args, f"{args.input}-compare")
+    check_out_dir(out)
     for method in args.methods:  # each method's outputs go to OUT/METHOD
-        check_out_dir(Path(args.out) / method)
+        check_out_dir(out / method)
     from fusion_slam.pipeline.compare import COMPARISON_NOTE, comparison_rows, write_comparison
 
     note = Notes(not progress_wanted(args))
@@ -74,7 +75,6 @@ def command(args: argparse.Namespace) -> int:
     note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
     source = open_input(args.input, args)
     note(source.description)
-    out = Path(args.out)
     results = []
     for method in args.methods:
         result = run_pipeline(source, method=method, relations=relations, **kwargs)

@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import argparse
 import time
-from pathlib import Path
 from typing import Any
 
 from fusion_slam.cli.options import (
     add_method_option,
     add_run_options,
     open_input,
+    out_dir,
     pipeline_kwargs,
     progress_wanted,
 )
@@ -41,7 +41,8 @@ def add_parser(commands: Any) -> None:
 
 def command(args: argparse.Namespace) -> int:
     """Runs ``fusion-slam demo`` with the parsed ``args``; returns the exit code."""
-    check_out_dir(Path(args.out))
+    out = out_dir(args, "demo")
+    check_out_dir(out)
     note = Notes(not progress_wanted(args))
     note(f"simulating {DEMO_WORLD} ...")
     start = time.perf_counter()
@@ -50,7 +51,6 @@ def command(args: argparse.Namespace) -> int:
     note(f"{source.description} (simulated in {simulated:.1f} s); mapping ...")
     kwargs = pipeline_kwargs(args)
     result = run_pipeline(source, method=args.method, **kwargs)
-    out = Path(args.out)
     files, write_error = write_before_printing(
         result, out, figure=not args.no_figure, files=DEMO_FILES
     )

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 from typing import Any
 
 from fusion_slam.cli.options import (
@@ -13,6 +12,7 @@ from fusion_slam.cli.options import (
     _input_kwargs,
     add_carmen_options,
     input_help,
+    out_dir,
     pose_triple,
 )
 from fusion_slam.cli.output import check_out_dir
@@ -45,7 +45,7 @@ def add_parser(commands: Any) -> None:
         "--threads", metavar="N", type=int, default=0, help="worker threads, 0 = one per core"
     )
     add_carmen_options(p)
-    _add_output_options(p, ".")
+    _add_output_options(p)
     _add_advanced_options(p, bag_options=True)
     p.set_defaults(handler=command)
 
@@ -57,7 +57,7 @@ def command(args: argparse.Namespace) -> int:
     from fusion_slam.pipeline.localize import run_localization
     from fusion_slam.pipeline.sources import open_source
 
-    out = Path(args.out)
+    out = out_dir(args, f"{args.input}-localize")
     check_out_dir(out)
     if args.scan_latency != "auto":
         raise InputError("--scan-latency is not used by localize: the localizer takes no latency")

@@ -5,8 +5,11 @@ from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
+import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any, NoReturn
 
 from fusion_slam.io.carmen import ODOMETRY_MODES
@@ -131,12 +134,17 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     return name.strip(), parsed
 
 
-def _add_output_options(p: argparse.ArgumentParser, default_out: str) -> None:
+RUNS_DIR = "runs"
+"""Where a command's outputs go without ``--out``: ``runs/NAME-YYYYmmdd-HHMMSS/``."""
+
+
+def _add_output_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--out",
         metavar="DIR",
-        default=default_out,
-        help=f"output directory, created if needed (default: {default_out})",
+        default=None,
+        help=f"output directory, created if needed (default: a new {RUNS_DIR}/NAME-DATE-TIME/ "
+        "folder, NAME the input's)",
     )
     shown = p.add_mutually_exclusive_group()
     shown.add_argument(
@@ -144,13 +152,15 @@ def _add_output_options(p: argparse.ArgumentParser, default_out: str) -> None:
         dest="progress",
         action="store_true",
         default=None,
-        help="show a progress bar (default: only when stdout and stderr are terminals)",
+        help="show a progress bar (default: a bar when stdout and stderr are terminals, "
+        "else a plain progress line every 15 s)",
     )
     shown.add_argument(
         "-q",
         "--quiet",
         action="store_true",
-        help="no progress bar and no notes on stderr; warnings and results are still printed",
+        help="no progress bar or lines and no notes on stderr; warnings and results are still "
+        "printed",
     )
 
 
@@ -316,7 +326,7 @@ def add_run_options(
     if takes_input:
         add_truth_options(p)
         add_carmen_options(p)
-    _add_output_options(p, ".")
+    _add_output_options(p)
     _add_advanced_options(p, bag_options=takes_input)
 
 
@@ -340,12 +350,40 @@ def input_help() -> str:
     )
 
 
+def out_dir(args: argparse.Namespace, name: str) -> Path:
+    """``--out``, or a new ``runs/NAME-YYYYmmdd-HHMMSS`` (``-2``, ``-3``... when taken), which
+    ``args.out`` then holds. ``name`` is the input's (``sim:WORLD`` gives ``WORLD``)."""
+    if args.out is not None:
+        return Path(args.out)
+    stem = name.removeprefix("sim:")
+    stem = Path(stem).name
+    for suffix in (".bz2", ".gz", ".clf", ".log", ".bag", ".json", ".yaml"):
+        stem = stem.removesuffix(suffix)
+    stem = re.sub(r"[^A-Za-z0-9._-]+", "_", stem).strip("_") or "run"
+    base = Path(RUNS_DIR) / f"{stem}-{time.strftime('%Y%m%d-%H%M%S')}"
+    out, n = base, 1
+    while out.exists():
+        n += 1
+        out = base.with_name(f"{base.name}-{n}")
+    args.out = str(out)
+    return out
+
+
 def progress_wanted(args: argparse.Namespace) -> bool:
+    """Whether a bar is shown: ``--progress``, or stdout and stderr both terminals."""
     if getattr(args, "quiet", False):
         return False
     if getattr(args, "progress", None):
         return True
     return sys.stdout.isatty() and sys.stderr.isatty()
+
+
+def progress_mode(args: argparse.Namespace) -> str:
+    """``"bar"`` (see :func:`progress_wanted`), ``"none"`` with ``--quiet``, else ``"lines"``:
+    a plain line every few seconds, so that a piped or logged run is not silent."""
+    if getattr(args, "quiet", False):
+        return "none"
+    return "bar" if progress_wanted(args) else "lines"
 
 
 def _input_kwargs(args: argparse.Namespace) -> dict[str, Any]:
@@ -376,7 +414,7 @@ def pipeline_kwargs(args: argparse.Namespace) -> dict[str, Any]:
         "align": getattr(args, "align", False),
         "sim_seed": args.sim_seed,
         "scan_latency": getattr(args, "scan_latency", "auto"),
-        "progress": progress_wanted(args),
+        "progress": progress_mode(args),
         **_input_kwargs(args),
     }
 

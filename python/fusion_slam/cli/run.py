@@ -10,6 +10,7 @@ from fusion_slam.cli.options import (
     add_method_option,
     add_run_options,
     input_help,
+    out_dir,
     pipeline_kwargs,
     progress_wanted,
 )
@@ -62,7 +63,8 @@ def _print_run(result: PipelineResult) -> None:
 
 def command(args: argparse.Namespace) -> int:
     """Runs ``fusion-slam run`` with the parsed ``args``; returns the exit code."""
-    check_out_dir(Path(args.out))
+    out = out_dir(args, args.input)
+    check_out_dir(out)
     if args.save:
         save = Path(args.save)
         if save.is_dir():
@@ -78,7 +80,6 @@ def command(args: argparse.Namespace) -> int:
         save=args.save,
         **pipeline_kwargs(args),
     )
-    out = Path(args.out)
     _, write_error = write_before_printing(result, out, figure=not args.no_figure)
     _print_run(result)
     if write_error is not None:

@@ -10,7 +10,7 @@ import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -187,11 +187,57 @@ def resolve_scan_latency(
     return estimate.seconds, estimate
 
 
+ProgressMode = Literal["bar", "lines", "none"]
+"""How a run shows its progress on stderr: a tqdm bar, a plain line every
+:data:`PROGRESS_LINE_EVERY_S` seconds (for a log file or a pipe), or nothing."""
+
+PROGRESS_LINE_EVERY_S = 15.0
+"""Seconds between two progress lines (``progress="lines"``)."""
+
+
+def progress_mode(progress: bool | ProgressMode) -> ProgressMode:
+    """``True`` is ``"bar"``, ``False`` is ``"none"``; a mode is itself."""
+    if progress is True:
+        return "bar"
+    if progress is False:
+        return "none"
+    if progress not in ("bar", "lines", "none"):
+        raise ValueError(
+            f"progress must be True, False, 'bar', 'lines' or 'none', got {progress!r}"
+        )
+    return progress
+
+
+class ProgressLines:
+    """A plain progress line on stderr every :data:`PROGRESS_LINE_EVERY_S` seconds:
+    ``fusion: 1200/5000 scans (24 %), 140 processed, 31 s``."""
+
+    def __init__(self, label: str, total: int, every_s: float | None = None) -> None:
+        self.label, self.total = label, total
+        self.every_s = PROGRESS_LINE_EVERY_S if every_s is None else every_s
+        self.start = time.perf_counter()
+        self.next_at = self.start + self.every_s
+
+    def step(self, done: int, processed: int) -> None:
+        """Prints a line when the time has come since the last."""
+        now = time.perf_counter()
+        if now < self.next_at:
+            return
+        self.next_at = now + self.every_s
+        share = 100.0 * done / self.total if self.total else 100.0
+        print(
+            f"{self.label}: {done}/{self.total} scans ({share:.0f} %), {processed} processed, "
+            f"{now - self.start:.0f} s",
+            file=sys.stderr,
+            flush=True,
+        )
+
+
 def run_filter(
     source: Source,
     config: SlamConfig,
     *,
-    progress: bool = False,
+    progress: bool | ProgressMode = False,
     label: str | None = None,
     slam: FusionSlam | None = None,
 ) -> tuple[FusionSlam, DiagnosticsLog, float]:
@@ -221,14 +267,16 @@ def run_filter(
         for note in onto.notes():
             warnings.warn(f"{source.name}: {note}", stacklevel=2)
     log = DiagnosticsLog()
+    mode = progress_mode(progress)
     bar = tqdm(
         total=len(source.scans),
         unit="scan",
         desc=label or config.method,
-        disable=not progress,
+        disable=mode != "bar",
         dynamic_ncols=True,
         leave=False,
     )
+    lines = ProgressLines(label or config.method, len(source.scans)) if mode == "lines" else None
     start = time.perf_counter()
     with bar:
         for i, (scan, stamp) in enumerate(zip(source.scans, stamps, strict=True)):
@@ -238,9 +286,13 @@ def run_filter(
             except ValueError as exc:
                 raise InputError(f"{source.name}: scan {i} (stamp {stamp:.3f} s): {exc}") from None
             log.append(slam.diagnostics())
-            if progress and i % 50 == 49:
+            if mode == "bar" and i % 50 == 49:
                 bar.set_postfix(processed=slam.processed_scans, refresh=False)
                 bar.update(50)
+            elif lines is not None:
+                lines.step(i + 1, slam.processed_scans)
+        # The bar's last figures are the result's.
+        bar.set_postfix(processed=slam.processed_scans, refresh=False)
         bar.update(len(source.scans) - bar.n)
     wall = time.perf_counter() - start
     return slam, log, wall
@@ -304,7 +356,7 @@ def run_pipeline(
     laser_offset: tuple[float, float, float] | None = None,
     laser_upside_down: bool | None = None,
     scan_latency: float | str = "auto",
-    progress: bool = False,
+    progress: bool | ProgressMode = False,
     resume: str | os.PathLike[str] | None = None,
     save: str | os.PathLike[str] | None = None,
 ) -> PipelineResult:
@@ -339,7 +391,8 @@ def run_pipeline(
         scan_latency: seconds between a scan's acquisition and its stamp, or ``"auto"``
             (the config file's value if it has one, else :func:`resolve_scan_latency`); an
             ``overrides`` entry wins over both. The run's ``config.scan_latency``.
-        progress: show a progress bar (tqdm, on stderr).
+        progress: ``True`` or ``"bar"`` shows a progress bar (tqdm, on stderr); ``"lines"``
+            prints a plain line every 15 s instead (for a log file or a pipe).
         resume: a state file (:meth:`FusionSlam.save`) to go on from: its filter, with its
             own configuration, takes the input's scans after its own. ``method``,
             ``particles``, ``config_file``, ``overrides`` and ``scan_latency`` must then be

@@ -29,6 +29,11 @@ true pose, extrapolated along the first or last TRUEPOS segment (see :func:`read
 
 OnError = Literal["raise", "skip"]
 
+SKIP_HINT = "on_error='skip', or --skip-bad-lines on the command line, skips such lines"
+"""What a malformed line's message suggests."""
+KEEP_HINT = "on_error='skip', or --skip-bad-lines on the command line, keeps the lines before it"
+"""What a damaged compressed log's message suggests."""
+
 
 @dataclass
 class CarmenLog:
@@ -127,7 +132,7 @@ class _Parser:
                         continue
                     if self.on_error == "raise":
                         raise ValueError(
-                            f"{self.path}:{lineno}: malformed {name} line: {exc}"
+                            f"{self.path}:{lineno}: malformed {name} line: {exc} ({SKIP_HINT})"
                         ) from None
                     self._count("malformed")
                     continue
@@ -153,6 +158,8 @@ class _Parser:
             yield from numbered_lines(stream, self.path)
         except DamagedFileError as exc:
             if self.on_error == "raise":
+                if exc.lineno:  # there are lines to keep
+                    raise DamagedFileError(f"{exc} ({KEEP_HINT})", exc.lineno) from None
                 raise
             warnings.warn(f"{exc}; the lines before it were read", UserWarning, stacklevel=4)
 
