@@ -99,6 +99,14 @@ class OccupancyGrid:
         u, v = c * dx + s * dy, -s * dx + c * dy
         return int(math.floor(u / self.resolution)), int(math.floor(v / self.resolution))
 
+    def pixels(self) -> np.ndarray:
+        """The map as map_saver draws it: uint8, (height, width), row 0 at the lowest y;
+        occupied (≥ 65) black, free (≤ 19) near-white 254, the rest grey 205."""
+        img = np.full(self.data.shape, _PGM_UNKNOWN, dtype=np.uint8)
+        img[(self.data >= 0) & (self.data <= 19)] = _PGM_FREE
+        img[self.data >= 65] = _PGM_OCCUPIED
+        return img
+
     def save(self, path: str | os.PathLike[str]) -> tuple[Path, Path]:
         """Writes ROS map_server files ``path.pgm`` and ``path.yaml`` (a ``.pgm``/``.yaml``
         suffix on ``path`` is dropped). Pixels: occupied 0, free 254, unknown 205, top row = the
@@ -114,10 +122,7 @@ class OccupancyGrid:
         base.parent.mkdir(parents=True, exist_ok=True)
         pgm = base.with_name(base.name + ".pgm")
         yaml_path = base.with_name(base.name + ".yaml")
-        img = np.full(self.data.shape, _PGM_UNKNOWN, dtype=np.uint8)
-        img[(self.data >= 0) & (self.data <= 19)] = _PGM_FREE
-        img[self.data >= 65] = _PGM_OCCUPIED
-        img = img[::-1]  # image rows go from the top (highest y) down
+        img = self.pixels()[::-1]  # image rows go from the top (highest y) down
         with open(pgm, "wb") as f:
             f.write(
                 f"P5\n# fusion-slam map, {self.resolution} m/cell\n"

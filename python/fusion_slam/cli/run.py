@@ -6,16 +6,19 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from fusion_slam.cli.options import (
     add_method_option,
     add_run_options,
     input_help,
+    open_input,
     out_dir,
     pipeline_kwargs,
     progress_wanted,
 )
 from fusion_slam.cli.output import Notes, check_out_dir, write_before_printing
-from fusion_slam.pipeline import InputError, PipelineResult, run_pipeline
+from fusion_slam.pipeline import InputError, PipelineResult, Source, run_pipeline
 from fusion_slam.pipeline.report import format_table, result_table, run_rows
 
 
@@ -51,6 +54,18 @@ def add_parser(commands: Any) -> None:
         "start where the filter left off. The outputs cover INPUT's scans; the map is the "
         "whole map",
     )
+    live = run.add_argument_group("live view (the 'viz' extra: rerun-sdk)")
+    live.add_argument(
+        "--rerun",
+        action="store_true",
+        help="open a Rerun viewer and show the run in it as it maps: map, particles, scan, "
+        "trajectories, N_e, SV and match score, loop closures (docs/VIZ.md)",
+    )
+    live.add_argument(
+        "--rerun-save",
+        metavar="FILE.rrd",
+        help="write the same to a Rerun recording, to open with 'rerun FILE.rrd'",
+    )
     run.set_defaults(handler=command)
 
 
@@ -72,14 +87,32 @@ def command(args: argparse.Namespace) -> int:
         check_out_dir(save.parent)  # created at the end if missing, as --out is
     note = Notes(not progress_wanted(args))
     note(f"reading {args.input} ..." if not args.input.startswith("sim:") else "simulating ...")
-    result = run_pipeline(
-        args.input,
-        method=args.method,
-        relations=args.relations,
-        resume=args.resume,
-        save=args.save,
-        **pipeline_kwargs(args),
-    )
+    source: str | Source = args.input
+    viz = None
+    if args.rerun or args.rerun_save:
+        from fusion_slam.viz import RerunLogger
+
+        source = open_input(args.input, args)  # the live view draws its true path
+        truth = None
+        if source.truth is not None:
+            truth = np.column_stack([source.stamps, source.truth])
+        try:
+            viz = RerunLogger(spawn=args.rerun, save=args.rerun_save, truth=truth)
+        except (ImportError, OSError) as exc:
+            raise InputError(f"--rerun: {exc}") from None
+    try:
+        result = run_pipeline(
+            source,
+            method=args.method,
+            relations=args.relations,
+            resume=args.resume,
+            save=args.save,
+            observer=None if viz is None else viz.log_step,
+            **pipeline_kwargs(args),
+        )
+    finally:
+        if viz is not None:
+            viz.close()
     _, write_error = write_before_printing(result, out, figure=not args.no_figure)
     _print_run(result)
     if write_error is not None:

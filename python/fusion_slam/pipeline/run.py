@@ -7,7 +7,7 @@ import resource
 import sys
 import time
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -187,6 +187,9 @@ def resolve_scan_latency(
     return estimate.seconds, estimate
 
 
+StepObserver = Callable[[FusionSlam, np.ndarray, Sequence[float], float], None]
+"""Called after each step with the filter and the step's ranges (m), odometry and stamp (s)."""
+
 ProgressMode = Literal["bar", "lines", "none"]
 """How a run shows its progress on stderr: a tqdm bar, a plain line every
 :data:`PROGRESS_LINE_EVERY_S` seconds (for a log file or a pipe), or nothing."""
@@ -240,6 +243,7 @@ def run_filter(
     progress: bool | ProgressMode = False,
     label: str | None = None,
     slam: FusionSlam | None = None,
+    observer: StepObserver | None = None,
 ) -> tuple[FusionSlam, DiagnosticsLog, float]:
     """Feed every scan of ``source`` to a new filter, or to ``slam`` (a resumed one).
 
@@ -248,6 +252,10 @@ def run_filter(
     truth, else at the first odometry pose. A resumed one gets the stamps and odometry moved
     onto its own clock and frame where they do not go on from its last step
     (:mod:`~fusion_slam.pipeline.resume`), with a warning saying so.
+
+    ``observer(slam, ranges, odom, stamp)``, when given, is called after every step with what
+    the filter was given (a live view, :class:`fusion_slam.viz.RerunLogger`'s ``log_step``);
+    its time is part of the wall time.
 
     Returns:
         ``(slam, diagnostics, wall_time_s)``.
@@ -286,6 +294,8 @@ def run_filter(
             except ValueError as exc:
                 raise InputError(f"{source.name}: scan {i} (stamp {stamp:.3f} s): {exc}") from None
             log.append(slam.diagnostics())
+            if observer is not None:
+                observer(slam, scan.ranges, odom, float(stamp))
             if mode == "bar" and i % 50 == 49:
                 bar.set_postfix(processed=slam.processed_scans, refresh=False)
                 bar.update(50)
@@ -359,6 +369,7 @@ def run_pipeline(
     progress: bool | ProgressMode = False,
     resume: str | os.PathLike[str] | None = None,
     save: str | os.PathLike[str] | None = None,
+    observer: StepObserver | None = None,
 ) -> PipelineResult:
     """Run SLAM over an input and score it against whatever ground truth it has.
 
@@ -399,6 +410,7 @@ def run_pipeline(
             left unset; ``threads`` may change. The result's poses are the input's scans'
             only; the map is the whole map.
         save: write the filter's state here at the end (a state file).
+        observer: called after each step (see :func:`run_filter`), e.g. a live view.
 
     Raises:
         InputError: any user mistake (missing file, wrong format, bad parameter, unknown
@@ -464,7 +476,9 @@ def run_pipeline(
         except ValueError as exc:
             raise InputError(str(exc)) from None
     earlier_steps = 0 if resumed is None else resumed.steps
-    slam, log, wall = run_filter(source, config, progress=progress, label=label, slam=resumed)
+    slam, log, wall = run_filter(
+        source, config, progress=progress, label=label, slam=resumed, observer=observer
+    )
     if save is not None:
         try:
             Path(save).parent.mkdir(parents=True, exist_ok=True)
