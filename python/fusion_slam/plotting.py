@@ -42,12 +42,15 @@ class MapPanel:
             get their own style.
         loop_closures: pairs of map points ((x, y), (x, y)) metres, drawn as links: the two
             poses of each loop closure.
+        walls: a true map whose occupied cells are drawn over the map (cyan dots), to see
+            where the estimated walls are off.
     """
 
     title: str
     grid: OccupancyGrid
     trajectories: Mapping[str, np.ndarray] = field(default_factory=dict)
     loop_closures: Sequence[tuple[tuple[float, float], tuple[float, float]]] = ()
+    walls: OccupancyGrid | None = None
 
 
 _UNKNOWN_GREY = 0.8
@@ -83,6 +86,19 @@ def draw_map(
         extent=extent,
         interpolation="nearest",
     )
+    if panel.walls is not None:
+        rows, cols = np.nonzero(panel.walls.data >= 50)
+        w = panel.walls
+        ax.scatter(
+            w.origin[0] + (cols + 0.5) * w.resolution,
+            w.origin[1] + (rows + 0.5) * w.resolution,
+            s=1.5,
+            marker="s",
+            c="tab:cyan",
+            linewidths=0,
+            alpha=0.7,
+            label="true walls",
+        )
     estimates = iter(_ESTIMATE_COLOURS)
     for label, poses in panel.trajectories.items():
         xy = np.asarray(poses, dtype=np.float64)
@@ -97,7 +113,7 @@ def draw_map(
     # Raw odometry may wander far off the map: the map's extent sets the view.
     ax.set_xlim(view[0], view[1])
     ax.set_ylim(view[2], view[3])
-    if panel.trajectories or panel.loop_closures:
+    if panel.trajectories or panel.loop_closures or panel.walls is not None:
         ax.legend(loc="best", fontsize="small", framealpha=0.8)
     ax.set_title(panel.title, fontsize="medium")
     ax.set_xlabel("x [m]")

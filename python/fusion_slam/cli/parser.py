@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from fusion_slam.cli import compare, demo, evaluate, localize, run, sweep
+from fusion_slam.cli import compare, demo, evaluate, localize, paper, run, sweep
 from fusion_slam.cli.options import PROG, Parser
 
 
@@ -30,6 +30,6 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=Parser)
     commands.required = True
-    for command in (demo, run, compare, sweep, evaluate, localize):
+    for command in (demo, run, compare, sweep, paper, evaluate, localize):
         command.add_parser(commands)
     return parser

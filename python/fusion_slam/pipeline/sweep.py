@@ -42,6 +42,8 @@ __all__ = [
     "primary_error",
     "relations_beside",
     "run_sweep",
+    "set_grid",
+    "slug",
     "sweep_report",
     "write_sweep_report",
 ]
@@ -107,8 +109,8 @@ class SweepRun:
         return (
             root
             / "runs"
-            / _slug(input_name(self.input))
-            / _slug(self.variant.label)
+            / slug(input_name(self.input))
+            / slug(self.variant.label)
             / f"s{self.seed}"
         )
 
@@ -119,7 +121,9 @@ def _text(value: Any) -> str:
     return str(value)
 
 
-def _slug(text: str) -> str:
+def slug(text: str) -> str:
+    """``text`` as a folder name: runs of other characters than letters, digits and ``._=-``
+    become one ``_``."""
     return re.sub(r"[^A-Za-z0-9._=-]+", "_", text).strip("_") or "_"
 
 
