@@ -168,3 +168,16 @@ def test_without_dask_the_message_says_what_to_install(
     runs = expand_grid([WORLD], [Variant.of("rbpf")], [0], 3, {"duration": DURATION})
     with pytest.raises(ImportError, match=r"fusion-slam\[sweep\]"):
         run_sweep(runs, tmp_path / "s")
+
+
+def test_an_existing_cluster_is_reached_by_its_address(tmp_path: Path) -> None:
+    from distributed import LocalCluster
+
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=":0"
+    ) as cluster:
+        runs = expand_grid([WORLD], [Variant.of("rbpf")], [3], 3, {"duration": DURATION})
+        (row,) = run_sweep(runs, tmp_path / "s", scheduler=cluster.scheduler_address)
+        assert row["status"] == "ok" and row["seed"] == 3
+        # The cluster is the caller's: the sweep leaves it running.
+        assert cluster.status.name == "running"

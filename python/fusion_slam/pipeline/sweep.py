@@ -280,7 +280,7 @@ def _client(scheduler: str | None, workers: int | None) -> Any:
         return Client(scheduler)
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None
+        n_workers=n, threads_per_worker=1, processes=True, dashboard_address=":0"
     )
     return Client(cluster)
 
