@@ -24,6 +24,7 @@ from fusion_slam.pipeline.sweep import (
     set_grid,
     sweep_report,
 )
+from test_cli import _room_lines
 
 pytest.importorskip("distributed")
 
@@ -105,6 +106,11 @@ def test_a_sweep_runs_on_dask_writes_a_row_per_run_and_resumes(tmp_path: Path) -
     assert [r["status"] for r in rows] == ["ok"] * 4
     assert len((out / "runs.jsonl").read_text().splitlines()) == 4
     assert (out / "runs.csv").read_text().count("\n") == 5
+    # A log's row is named by the log's name, its summary's input kept as "source".
+    log = tmp_path / "room.clf"
+    log.write_text("\n".join(_room_lines(30)) + "\n")
+    (log_row,) = run_sweep(expand_grid([str(log)], [Variant.of("rbpf")], [0], 2), tmp_path / "l")
+    assert (log_row["status"], log_row["input"], log_row["source"]) == ("ok", "room", str(log))
     # Each row holds the run's own summary: the same run in this process gives the same ATE.
     direct = run_pipeline(WORLD, method="gmapping", particles=3, seed=1, duration=DURATION)
     row = next(r for r in rows if r["variant"] == "gmapping" and r["seed"] == 1)

@@ -216,8 +216,8 @@ def execute_run(run: SweepRun, root: str) -> dict[str, Any]:
         write_outputs(result, run.out_dir(Path(root)), figure=False)
         summary = summary_dict(result)
         summary.pop("config", None)
-        row.update(flatten(summary))
-        row["status"] = "ok"
+        summary["source"] = summary.pop("input")  # the row's "input" is the grid's name
+        row = {**flatten(summary), **row, "status": "ok"}
     except Exception as exc:  # noqa: BLE001 - a sweep records every failure and goes on
         row["status"] = "error"
         row["error"] = f"{type(exc).__name__}: {exc}"
