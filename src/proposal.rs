@@ -265,9 +265,11 @@ impl Proposal {
         }
     }
 
-    /// The match with its move along the scan's weak direction taken back toward the
-    /// prediction ([`crate::degeneracy::NormalScatter::constrain`]), re-evaluated there; unchanged when
-    /// `degenerate_ratio` is 0 or the scan constrains both directions.
+    /// The match with its move along the scan's weak direction taken back toward
+    /// `predicted`, the odometry's mean (the particle's pose composed with the odometry
+    /// increment, not the noisy motion sample, so that a particle does not random-walk along
+    /// a corridor), by [`crate::degeneracy::NormalScatter::constrain`], and re-evaluated
+    /// there; unchanged when `degenerate_ratio` is 0 or the scan constrains both directions.
     fn keep_prediction_where_degenerate(
         &self,
         m: MatchResult,
