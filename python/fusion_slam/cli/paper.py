@@ -72,6 +72,13 @@ def add_parser(commands: Any) -> None:
     p.set_defaults(handler=command)
 
 
+def _seeds(seeds: list[int]) -> str:
+    """``[0, 1, 2]`` → ``0-2``; other lists comma-separated."""
+    if len(seeds) > 1 and seeds == list(range(seeds[0], seeds[-1] + 1)):
+        return f"{seeds[0]}-{seeds[-1]}"
+    return ",".join(map(str, seeds))
+
+
 def command(args: argparse.Namespace) -> int:
     """Runs ``fusion-slam paper``; returns the exit code."""
     from fusion_slam.pipeline.paper import paper_plan, write_paper
@@ -106,7 +113,13 @@ def command(args: argparse.Namespace) -> int:
                 flush=True,
             )
 
-    words = ["fusion-slam paper"] + [a for a in sys.argv[2:] if sys.argv[1:2] == ["paper"]]
+    if args.quick:
+        words = ["fusion-slam paper --quick"]
+    else:
+        words = [f"fusion-slam paper --sim-seeds {_seeds(sim_seeds)}"]
+        words.append(f"--log-seeds {_seeds(log_seeds)}" if plan.log_inputs else "--no-logs")
+    if args.particles != 30:
+        words.append(f"--particles {args.particles}")
     try:
         written = write_paper(
             plan,
