@@ -29,6 +29,7 @@ from typing import Any
 
 # benches/ is on sys.path when this script runs
 from radish_logs import bench_parser, publish, run_cli
+
 from fusion_slam.cli.options import seed_list as parse_seeds
 
 METHODS = ("rbpf", "gmapping", "fusion")

@@ -58,7 +58,7 @@ def test_the_document_holds_table_1_the_ablation_and_the_figures(
     wall = statistics.fmean(r["wall_time_s"] for r in house)
     ms = statistics.fmean(r["ms_per_processed_scan"] for r in house)
     row = f"| sim:turtlebot3_house | fusion | {wall:.1f} | {ms:.1f} |"
-    assert row in text and f"{PAPER_TABLE1_S['fusion']:.2f} |" in text
+    assert row in text and f"fusion {PAPER_TABLE1_S['fusion']:.2f} s" in text
     # The ablation's F2 row: the paired ATE difference over the two seeds.
     by = {
         (r["variant"], r["seed"]): r["ate.translational_m.rmse"]

@@ -53,7 +53,9 @@ def test_the_grid_is_every_combination_and_a_run_is_named_by_its_parameters() ->
         expand_grid(["sim:a"], [Variant.of("rbpf"), Variant.of("rbpf")], [0], 10)
 
 
-def test_seed_lists_and_relations_beside_a_log(tmp_path: Path) -> None:
+def test_seed_lists_and_relations_beside_a_log(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     assert list(iter_seeds("0-3, 7,9-9")) == [0, 1, 2, 3, 7, 9]
     with pytest.raises(ValueError, match="empty"):
         list(iter_seeds("5-2"))
@@ -63,6 +65,12 @@ def test_seed_lists_and_relations_beside_a_log(tmp_path: Path) -> None:
     (tmp_path / "aces.relations").touch()
     assert relations_beside(str(log)) == str(tmp_path / "aces.relations")
     assert relations_beside(WORLD) is None
+    # A log given by a relative path is the same run as by its absolute path.
+    monkeypatch.chdir(tmp_path)
+    (relative,) = expand_grid(["aces.clf.bz2"], [Variant.of("rbpf")], [0], 3)
+    (absolute,) = expand_grid([str(log)], [Variant.of("rbpf")], [0], 3)
+    assert relative.run_id == absolute.run_id
+    assert relative.relations == str(tmp_path / "aces.relations")
 
 
 def _row(variant: str, seed: int, error: float | None, status: str = "ok") -> dict:

@@ -59,10 +59,22 @@ def add_parser(commands: Any) -> None:
         help=f"a check in about two minutes: simulator seeds 0-1, {QUICK_SECONDS:g} s of "
         "each route, no logs",
     )
-    p.add_argument("--particles", type=whole_number(1), default=30, metavar="N")
+    p.add_argument(
+        "--particles",
+        type=whole_number(1),
+        default=30,
+        metavar="N",
+        help="particles per filter (default: 30, as the paper's filters are benchmarked)",
+    )
     p.add_argument("--scheduler", metavar="ADDRESS", help="an existing Dask scheduler")
     p.add_argument("--workers", type=whole_number(1), metavar="N", help="local workers")
-    p.add_argument("--out", default="paper", metavar="DIR", help="the sweep's folder (paper)")
+    p.add_argument(
+        "--out",
+        default="paper",
+        metavar="DIR",
+        help="the sweep's folder: the runs, kept so that running again only redraws "
+        "(default: paper)",
+    )
     p.add_argument(
         "--doc",
         metavar="FILE.md",

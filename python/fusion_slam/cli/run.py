@@ -118,6 +118,8 @@ def command(args: argparse.Namespace) -> int:
     if write_error is not None:
         raise write_error
     print(f"outputs in {out}")
+    if args.rerun_save:
+        print(f"Rerun recording in {args.rerun_save} (open it with: rerun {args.rerun_save})")
     if args.save:
         print(f"state saved to {args.save}")
     return 0

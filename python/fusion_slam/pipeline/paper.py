@@ -30,6 +30,7 @@ from fusion_slam.pipeline.sweep import (
     expand_grid,
     input_name,
     run_sweep,
+    seed_text,
     slug,
 )
 
@@ -143,16 +144,19 @@ def _paired(
 
     va, vb = numbers(a), numbers(b)
     common = sorted(set(va) & set(vb))
-    if len(common) < 2:
+    if not common:
         return None
     d = [vb[s] - va[s] for s in common]
-    return statistics.fmean(d), statistics.stdev(d) / math.sqrt(len(d)), len(common)
+    se = statistics.stdev(d) / math.sqrt(len(d)) if len(d) > 1 else math.nan
+    return statistics.fmean(d), se, len(common)
 
 
 def _signed(p: tuple[float, float, int] | None, digits: int = 4, unit: str = " m") -> str:
     if p is None:
         return "-"
-    d, se, _ = p
+    d, se, n = p
+    if n < 2:
+        return f"{d:+.{digits}f}{unit} (one seed)"
     return f"{d:+.{digits}f} ± {se:.{digits}f}{unit}"
 
 
@@ -160,7 +164,9 @@ def _verdict(p: tuple[float, float, int] | None) -> str:
     """``lower``, ``higher`` or ``no clear difference`` (within two standard errors)."""
     if p is None:
         return "not measured"
-    d, se, _ = p
+    d, se, n = p
+    if n < 2:
+        return f"{'lower' if d < 0 else 'higher'} on its one seed ({d:+.4f})"
     if abs(d) <= 2 * se:
         return "no clear difference"
     return "lower" if d < 0 else "higher"
@@ -174,9 +180,8 @@ def _error_key(inp: str) -> tuple[str, str]:
 
 def _table1(inputs: Sequence[str], cells: dict[tuple[str, str], list[dict[str, Any]]]) -> str:
     lines = [
-        "| input | filter | map built in, wall [s] | ms / processed scan | processed scans "
-        "| the paper's Table 1 [s] |",
-        "|---|---|---|---|---|---|",
+        "| input | filter | map built in, wall [s] | ms / processed scan | processed scans |",
+        "|---|---|---|---|---|",
     ]
     for inp in inputs:
         for v in PAPER_VARIANTS[:3]:
@@ -184,9 +189,13 @@ def _table1(inputs: Sequence[str], cells: dict[tuple[str, str], list[dict[str, A
             lines.append(
                 f"| {inp} | {v.label} | {_mean(_values(rows, 'wall_time_s'))} "
                 f"| {_mean(_values(rows, 'ms_per_processed_scan'))} "
-                f"| {_mean(_values(rows, 'processed_scans'), 0)} "
-                f"| {PAPER_TABLE1_S[v.method]:.2f} |"
+                f"| {_mean(_values(rows, 'processed_scans'), 0)} |"
             )
+    paper = " | ".join(f"{m} {PAPER_TABLE1_S[m]:.2f} s" for m in ("rbpf", "gmapping", "fusion"))
+    lines += [
+        "",
+        f"The paper's Table 1, its own Gazebo world, for comparison of order only: {paper}.",
+    ]
     return "\n".join(lines)
 
 
@@ -197,8 +206,8 @@ def _accuracy(
 ) -> str:
     lines = [
         "| input | filter | seeds | error, mean ± std | median | worst | runs over 0.1 m "
-        "| map F1 | distance to the true walls [m] | ms / processed scan |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "| map F1 | distance to the true walls [m] | ms / processed scan | loop closures |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     by = {(c.input, c.variant): c for c in stats}
     for inp in inputs:
@@ -217,9 +226,33 @@ def _accuracy(
             )
             lines[-1] += (
                 f"| {c.over if c else '-'} | {_mean_std(f1, 3)} | {_mean_std(dist)} "
-                f"| {_mean(_values(rows, 'ms_per_processed_scan'))} |"
+                f"| {_mean(_values(rows, 'ms_per_processed_scan'))} "
+                f"| {_mean(_values(rows, 'diagnostics.loop_closures'))} |"
             )
     return "\n".join(lines)
+
+
+def _caveats(plan: PaperPlan, cells: dict[tuple[str, str], list[dict[str, Any]]]) -> str:
+    """What the reader should know before the verdicts: few seeds, no loop closed."""
+    notes = []
+    fewest = min(len(plan.sim_seeds), len(plan.log_seeds) if plan.log_inputs else 10**9)
+    if fewest < 10:
+        notes.append(
+            f"Some inputs have only {fewest} seed{'s' * (fewest > 1)}: the verdicts below are "
+            "indications, not measurements (this project judges a change by 24 seeds or more)."
+        )
+    closed = [
+        inp
+        for (inp, label), rows in cells.items()
+        if label == "fusion + loop closure"
+        and not any(r.get("diagnostics.loop_closures") for r in rows)
+    ]
+    if closed:
+        notes.append(
+            f"No loop closed on {', '.join(closed)}, so there `fusion + loop closure` is "
+            "`fusion` exactly."
+        )
+    return "\n".join(f"> {n}\n>" for n in notes).rstrip(">\n") + "\n" if notes else ""
 
 
 def _ablation(inputs: Sequence[str], cells: dict[tuple[str, str], list[dict[str, Any]]]) -> str:
@@ -234,12 +267,13 @@ def _ablation(inputs: Sequence[str], cells: dict[tuple[str, str], list[dict[str,
             err = _paired(cells, inp, "fusion", v.label, key)
             ms = _paired(cells, inp, "fusion", v.label, "ms_per_processed_scan")
             verdict = _verdict(err)
+            part = v.label[8:10]
             effect = {
-                "lower": f"the error is lower without {v.label[8:10]}: it costs accuracy",
-                "higher": f"{v.label[8:10]} lowers the error",
-                "no clear difference": f"{v.label[8:10]} makes no clear difference to the error",
+                "lower": f"the error is lower without {part}: it costs accuracy",
+                "higher": f"{part} lowers the error",
+                "no clear difference": f"{part} makes no clear difference to the error",
                 "not measured": "not measured",
-            }[verdict]
+            }.get(verdict, f"one seed: the error is {verdict.split(' on ')[0]} without {part}")
             lines.append(
                 f"| {inp} | {v.label[8:10]} | {_signed(err)} | {_signed(ms, 1, ' ms')} | {effect} |"
             )
@@ -349,11 +383,7 @@ def write_paper(
 ) -> Path:
     """Runs ``plan`` on the sweep into ``out`` (resuming what is there) and writes the
     document ``doc`` with its figures in ``images/`` beside it. Returns the document."""
-    import time
-
-    started = time.perf_counter()
     rows = run_sweep(plan.runs, out, scheduler=scheduler, workers=workers, on_row=on_row)
-    sweep_s = time.perf_counter() - started
     doc_path = Path(doc)
     images = doc_path.parent / "images"
     images.mkdir(parents=True, exist_ok=True)
@@ -363,15 +393,17 @@ def write_paper(
     maps = _maps_figure(images / "paper_maps.png", plan)
     series = _time_series_figure(images / "paper_neff_sv.png", Path(out), MAP_FIGURE_WORLD)
     failed = sum(r.get("status") != "ok" for r in rows)
-    seeds = f"seeds {plan.sim_seeds[0]}–{plan.sim_seeds[-1]} on the simulator"
+    filter_min = sum(_values(rows, "wall_time_s")) / 60
+    seeds = f"seeds {seed_text(plan.sim_seeds)} on the simulator"
     if plan.log_inputs:
-        seeds += f", {plan.log_seeds[0]}–{plan.log_seeds[-1]} on the logs"
+        seeds += f", {seed_text(plan.log_seeds)} on the logs"
     duration = "the whole route" if plan.duration is None else f"{plan.duration:g} s of it"
     text = f"""# The paper's experiment, redone
 
-Written by `{command}` ({len(rows)} runs, {failed} failed, in {sweep_s / 60:.1f} minutes of
-sweep on this machine; the runs are kept in the sweep folder, so running it again only
-redraws). {plan.particles} particles, {seeds}; the simulator drives {duration}. Each run has
+Written by `{command}`: {len(rows)} runs, {failed} failed, whose filters took
+{filter_min:.0f} minutes of compute in all (one thread each; the simulation and reading the
+logs come on top). The runs are kept in the sweep folder, so running the command again only
+redraws. {plan.particles} particles, {seeds}; the simulator drives {duration}. Each run has
 one filter thread. Every filter but the last row has loop closure off: those are the paper's
 filters exactly; `fusion + loop closure` is this project's default, beyond the paper.
 
@@ -384,6 +416,7 @@ time of a whole mapping session in Gazebo, ours the filter's compute time.
 
 ## Where the claims hold here
 
+{_caveats(plan, cells)}
 {_claims(inputs, cells)}
 
 ## Table 1, redone: the time to build the map

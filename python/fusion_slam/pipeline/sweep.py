@@ -157,16 +157,18 @@ def expand_grid(
     options: dict[str, Any] | None = None,
 ) -> list[SweepRun]:
     """Every (input, variant, seed), inputs slowest and seeds fastest; each input's relations
-    file found by :func:`relations_beside`."""
+    file found by :func:`relations_beside`. A file input is taken by its absolute path."""
     if not inputs or not variants or not seeds:
         raise ValueError("a sweep needs at least one input, one variant and one seed")
     labels = [v.label for v in variants]
     if len(set(labels)) != len(labels):
         raise ValueError(f"two variants have the same label: {labels}")
     opts = tuple(sorted((options or {}).items()))
+    # A file is named by its absolute path, so that a run is the same run from any folder.
+    resolved = [i if i.startswith("sim:") else str(Path(i).resolve()) for i in inputs]
     return [
         SweepRun(i, v, s, particles, relations_beside(i), opts)
-        for i, v, s in itertools.product(inputs, variants, seeds)
+        for i, v, s in itertools.product(resolved, variants, seeds)
     ]
 
 
@@ -235,6 +237,7 @@ def _parameters(run: SweepRun) -> dict[str, Any]:
         "seed": run.seed,
         "particles": run.particles,
         "overrides": json.dumps(dict(run.variant.overrides), default=str),
+        "options": json.dumps(dict(run.options), default=str),
     }
 
 
@@ -434,7 +437,7 @@ def paired_difference(base: CellStats, other: CellStats) -> tuple[float, float, 
     return statistics.fmean(diff), statistics.stdev(diff) / math.sqrt(len(diff)), len(common)
 
 
-def _seed_text(seeds: Sequence[int]) -> str:
+def seed_text(seeds: Sequence[int]) -> str:
     if not seeds:
         return "none"
     runs: list[str] = []
@@ -455,7 +458,14 @@ def sweep_report(
     median, worst, map F1, ms per processed scan), then each variant against the first over
     the same seeds (paired difference ± standard error)."""
     stats = cell_stats(rows, threshold)
-    lines: list[str] = []
+    particles = sorted({r["particles"] for r in rows if "particles" in r})
+    options = sorted({r.get("options", "{}") for r in rows} - {"{}"})
+    lines: list[str] = [
+        f"{len(rows)} runs; particles {', '.join(map(str, particles))}"
+        + (f"; run options {', '.join(options)}" if options else "")
+        + "; one filter thread per run.",
+        "",
+    ]
     for inp in dict.fromkeys(c.input for c in stats):
         cells = [c for c in stats if c.input == inp]
         metric = next((c.metric for c in cells if c.metric != "-"), "error")
@@ -468,9 +478,9 @@ def sweep_report(
         ]
         for c in cells:
             lines.append(
-                f"| {c.variant} | {_seed_text(c.seeds)} ({len(c.seeds)}) | {c.failed_runs} "
+                f"| {c.variant} | {seed_text(c.seeds)} ({len(c.seeds)}) | {c.failed_runs} "
                 f"| {c.over} | {_f(c.mean)} | {_f(c.median)} | {_f(c.worst)} | {_f(c.f1, 3)} "
-                f"| {_f(c.ms_per_scan, 1)} | {_f(c.wall_s, 1)} |"
+                f"| {_f(c.ms_per_scan, 1)} | {_f(c.wall_s, 2)} |"
             )
         base = cells[0]
         paired = [(c, paired_difference(base, c)) for c in cells[1:]]
