@@ -17,14 +17,17 @@ pytest.importorskip("distributed")
 def test_the_plan_is_the_papers_filters_on_both_worlds_and_the_logs(tmp_path: Path) -> None:
     labels = [v.label for v in PAPER_VARIANTS]
     assert labels[:3] == ["rbpf", "gmapping", "fusion"]
-    assert all(dict(v.overrides)["loop_closure"] is False for v in PAPER_VARIANTS[:6])
+    assert all(dict(v.overrides)["loop_closure"] is False for v in PAPER_VARIANTS)
     assert dict(PAPER_VARIANTS[3].overrides)["fused_proposal"] is False
     assert dict(PAPER_VARIANTS[4].overrides)["fused_weight"] is False
     assert dict(PAPER_VARIANTS[5].overrides)["fused_resampling"] is False
     (tmp_path / "intel.clf.bz2").touch()
     plan = paper_plan(sim_seeds=range(10), log_seeds=[0, 1], data=tmp_path)
     assert plan.log_inputs == [str(tmp_path / "intel.clf.bz2")]  # aces is not there
-    assert len(plan.runs) == 2 * 7 * 10 + 1 * 7 * 2
+    assert len(plan.runs) == 2 * 6 * 10 + 1 * 6 * 2
+    with_lc = paper_plan(sim_seeds=[0], log_seeds=[], data=None, loop_closure_row=True)
+    assert [v.label for v in with_lc.variants][-1] == "fusion + loop closure"
+    assert len(with_lc.runs) == 2 * 7
     assert not paper_plan(sim_seeds=[0], log_seeds=[], data=tmp_path).log_inputs
 
 
@@ -52,7 +55,7 @@ def test_the_document_holds_table_1_the_ablation_and_the_figures(
     assert (doc.parent / "images" / "paper_maps.png").is_file()
     assert (doc.parent / "images" / "paper_neff_sv.png").is_file()
     rows = [json.loads(line) for line in (out / "runs.jsonl").read_text().splitlines()]
-    assert len(rows) == 2 * 7 * 2 and all(r["status"] == "ok" for r in rows)
+    assert len(rows) == 2 * 6 * 2 and all(r["status"] == "ok" for r in rows)
     # Table 1's fusion row on the house: the mean of the rows' own figures.
     house = [r for r in rows if r["input"] == "sim:turtlebot3_house" and r["variant"] == "fusion"]
     wall = statistics.fmean(r["wall_time_s"] for r in house)

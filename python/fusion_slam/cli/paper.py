@@ -22,8 +22,9 @@ def add_parser(commands: Any) -> None:
     p = commands.add_parser(
         "paper",
         help="redo the source paper's experiment (Table 1, Figures 5-7, the F1-F3 ablation)",
-        description="Runs rbpf, gmapping, fusion, fusion with each of F1, F2 and F3 off (all "
-        "with loop closure off, the paper's filters) and fusion with loop closure on the "
+        description="Runs rbpf, gmapping, fusion and fusion with each of F1, F2 and F3 off (all "
+        "with loop closure off, the paper's filters; --with-loop-closure adds fusion with it) "
+        "on the "
         "simulated turtlebot3_house and office_loop and on the intel and aces logs, on the "
         "sweep (Dask), and writes a markdown document with Table 1 redone, the accuracy, the "
         "ablation, the maps side by side with the true walls, and N_e and SV over time. "
@@ -53,6 +54,12 @@ def add_parser(commands: Any) -> None:
         "../shared/data/radish); the logs are left out when it does not hold them",
     )
     p.add_argument("--no-logs", action="store_true", help="the simulator only")
+    p.add_argument(
+        "--with-loop-closure",
+        action="store_true",
+        help="one more row: fusion with loop closure (this project's default, beyond the "
+        "paper; about a third more time)",
+    )
     p.add_argument(
         "--quick",
         action="store_true",
@@ -110,6 +117,7 @@ def command(args: argparse.Namespace) -> int:
         data=data,
         particles=args.particles,
         duration=duration,
+        loop_closure_row=args.with_loop_closure,
     )
     if data is not None and log_seeds and not plan.log_inputs:
         print(
@@ -130,6 +138,8 @@ def command(args: argparse.Namespace) -> int:
     else:
         words = [f"fusion-slam paper --sim-seeds {_seeds(sim_seeds)}"]
         words.append(f"--log-seeds {_seeds(log_seeds)}" if plan.log_inputs else "--no-logs")
+    if args.with_loop_closure:
+        words.append("--with-loop-closure")
     if args.particles != 30:
         words.append(f"--particles {args.particles}")
     try:

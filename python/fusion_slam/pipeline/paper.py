@@ -3,10 +3,10 @@ ablation of F1–F3, written as one markdown document (``fusion-slam paper``).
 
 The filters are the paper's, with loop closure off: ``rbpf``, ``gmapping``, ``fusion`` and
 ``fusion`` with each of F1 (the fused proposal), F2 (the fused weight) and F3 (adaptive
-low-variance resampling) off; ``fusion + loop closure`` (this project's default, beyond the
-paper) is one more row. The data: the simulated TurtleBot in ``turtlebot3_house`` and
-``office_loop`` (the same route and noise for every filter, per seed) and the intel and aces
-logs with their relations.
+low-variance resampling) off; with ``loop_closure_row``, ``fusion + loop closure`` (this
+project's default, beyond the paper) is one more row. The data: the simulated TurtleBot in
+``turtlebot3_house`` and ``office_loop`` (the same route and noise for every filter, per seed)
+and the intel and aces logs with their relations.
 """
 
 from __future__ import annotations
@@ -35,6 +35,7 @@ from fusion_slam.pipeline.sweep import (
 )
 
 __all__ = [
+    "LOOP_CLOSURE_VARIANT",
     "PAPER_TABLE1_S",
     "PAPER_VARIANTS",
     "PaperPlan",
@@ -51,9 +52,11 @@ PAPER_VARIANTS: tuple[Variant, ...] = (
     Variant("fusion, F1 off", "fusion", (("fused_proposal", False), *_OFF)),
     Variant("fusion, F2 off", "fusion", (("fused_weight", False), *_OFF)),
     Variant("fusion, F3 off", "fusion", (("fused_resampling", False), *_OFF)),
-    Variant("fusion + loop closure", "fusion", ()),
 )
-"""The rows: the paper's three filters, the ablation, and this project's default."""
+"""The rows: the paper's three filters and the ablation, loop closure off."""
+
+LOOP_CLOSURE_VARIANT = Variant("fusion + loop closure", "fusion", ())
+"""This project's default, beyond the paper: a row with ``loop_closure=True``."""
 
 PAPER_TABLE1_S = {"gmapping": 352.62, "rbpf": 426.44, "fusion": 290.71}
 """The paper's Table 1, "time spending in creating a map", seconds (its simulated world)."""
@@ -69,6 +72,7 @@ class PaperPlan:
     """What the experiment runs: the sweep's runs and the inputs they cover."""
 
     runs: list[SweepRun]
+    variants: tuple[Variant, ...]
     sim_inputs: list[str]
     log_inputs: list[str]
     sim_seeds: list[int]
@@ -84,10 +88,11 @@ def paper_plan(
     data: str | os.PathLike[str] | None,
     particles: int = 30,
     duration: float | None = None,
+    loop_closure_row: bool = False,
 ) -> PaperPlan:
     """The grid: both worlds over ``sim_seeds`` (``duration`` simulated seconds, ``None`` the
     whole route) and, when ``data`` holds them, intel and aces over ``log_seeds`` (none when
-    ``log_seeds`` is empty)."""
+    ``log_seeds`` is empty); with ``loop_closure_row``, fusion with loop closure as well."""
     sims = [f"sim:{w}" for w in SIM_WORLDS]
     logs: list[str] = []
     if data is not None and log_seeds:
@@ -96,10 +101,13 @@ def paper_plan(
             if path.is_file():
                 logs.append(str(path))
     options = {} if duration is None else {"duration": duration}
-    runs = expand_grid(sims, PAPER_VARIANTS, list(sim_seeds), particles, options)
+    variants = PAPER_VARIANTS + ((LOOP_CLOSURE_VARIANT,) if loop_closure_row else ())
+    runs = expand_grid(sims, variants, list(sim_seeds), particles, options)
     if logs:
-        runs += expand_grid(logs, PAPER_VARIANTS, list(log_seeds), particles)
-    return PaperPlan(runs, sims, logs, list(sim_seeds), list(log_seeds), particles, duration)
+        runs += expand_grid(logs, variants, list(log_seeds), particles)
+    return PaperPlan(
+        runs, variants, sims, logs, list(sim_seeds), list(log_seeds), particles, duration
+    )
 
 
 def _values(rows: Sequence[dict[str, Any]], key: str) -> list[float]:
@@ -200,6 +208,7 @@ def _table1(inputs: Sequence[str], cells: dict[tuple[str, str], list[dict[str, A
 
 
 def _accuracy(
+    variants: Sequence[Variant],
     inputs: Sequence[str],
     cells: dict[tuple[str, str], list[dict[str, Any]]],
     stats: list[CellStats],
@@ -212,7 +221,7 @@ def _accuracy(
     by = {(c.input, c.variant): c for c in stats}
     for inp in inputs:
         key, metric = _error_key(inp)
-        for v in PAPER_VARIANTS:
+        for v in variants:
             rows = cells.get((inp, v.label), [])
             c = by.get((inp, v.label))
             errors = _values(rows, key)
@@ -394,6 +403,11 @@ def write_paper(
     series = _time_series_figure(images / "paper_neff_sv.png", Path(out), MAP_FIGURE_WORLD)
     failed = sum(r.get("status") != "ok" for r in rows)
     filter_min = sum(_values(rows, "wall_time_s")) / 60
+    lc_note = (
+        " (but `fusion + loop closure`, this project's default, beyond the paper)"
+        if LOOP_CLOSURE_VARIANT in plan.variants
+        else "; `--with-loop-closure` adds this project's default, fusion with loop closure"
+    )
     seeds = f"seeds {seed_text(plan.sim_seeds)} on the simulator"
     if plan.log_inputs:
         seeds += f", {seed_text(plan.log_seeds)} on the logs"
@@ -404,8 +418,7 @@ Written by `{command}`: {len(rows)} runs, {failed} failed, whose filters took
 {filter_min:.0f} minutes of compute in all (one thread each; the simulation and reading the
 logs come on top). The runs are kept in the sweep folder, so running the command again only
 redraws. {plan.particles} particles, {seeds}; the simulator drives {duration}. Each run has
-one filter thread. Every filter but the last row has loop closure off: those are the paper's
-filters exactly; `fusion + loop closure` is this project's default, beyond the paper.
+one filter thread. Loop closure is off: these are the paper's filters exactly{lc_note}.
 
 The paper ("Improvement of Particle Filter based on Fusion Method of Gmapping Algorithm Based
 on 2D Environment") claims two things: the fusion filter builds the map fastest (its
@@ -433,7 +446,7 @@ relation error (Kümmerle et al. 2009) on the logs; mean ± standard deviation o
 and the runs over {FAIL_OVER_M} m. Map F1 (within 0.1 m) and the distance to the true walls
 are the simulator's.
 
-{_accuracy(inputs, cells, stats)}
+{_accuracy(plan.variants, inputs, cells, stats)}
 
 ## Ablation: what each of F1, F2 and F3 adds or costs
 
