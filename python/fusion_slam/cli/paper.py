@@ -43,7 +43,7 @@ def add_parser(commands: Any) -> None:
         default=seed_list("0"),
         metavar="LIST",
         help="seeds on the intel and aces logs (default: 0; a full log run takes about a "
-        "minute, so 0-23 takes about two hours on 2 cores)",
+        "minute per filter, so 0-23 takes about 2.5 hours on 2 cores)",
     )
     p.add_argument(
         "--data",

@@ -253,13 +253,13 @@ def _caveats(plan: PaperPlan, cells: dict[tuple[str, str], list[dict[str, Any]]]
     closed = [
         inp
         for (inp, label), rows in cells.items()
-        if label == "fusion + loop closure"
+        if label == LOOP_CLOSURE_VARIANT.label
         and not any(r.get("diagnostics.loop_closures") for r in rows)
     ]
     if closed:
         notes.append(
-            f"No loop closed on {', '.join(closed)}, so there `fusion + loop closure` is "
-            "`fusion` exactly."
+            f"No loop closed on {', '.join(closed)}, so there `{LOOP_CLOSURE_VARIANT.label}` "
+            "is `fusion` exactly."
         )
     return "\n".join(f"> {n}\n>" for n in notes).rstrip(">\n") + "\n" if notes else ""
 
