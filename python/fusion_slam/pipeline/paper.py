@@ -29,6 +29,7 @@ from fusion_slam.pipeline.sweep import (
     cell_stats,
     expand_grid,
     input_name,
+    paired_by_seed,
     run_sweep,
     seed_text,
     slug,
@@ -150,13 +151,7 @@ def _paired(
             if isinstance(r.get(key), (int, float))
         }
 
-    va, vb = numbers(a), numbers(b)
-    common = sorted(set(va) & set(vb))
-    if not common:
-        return None
-    d = [vb[s] - va[s] for s in common]
-    se = statistics.stdev(d) / math.sqrt(len(d)) if len(d) > 1 else math.nan
-    return statistics.fmean(d), se, len(common)
+    return paired_by_seed(numbers(a), numbers(b))
 
 
 def _signed(p: tuple[float, float, int] | None, digits: int = 4, unit: str = " m") -> str:

@@ -38,6 +38,7 @@ __all__ = [
     "cell_stats",
     "expand_grid",
     "load_rows",
+    "paired_by_seed",
     "paired_difference",
     "primary_error",
     "relations_beside",
@@ -425,16 +426,26 @@ def cell_stats(rows: Sequence[dict[str, Any]], threshold: float = FAIL_OVER_M) -
     return out
 
 
-def paired_difference(base: CellStats, other: CellStats) -> tuple[float, float, int] | None:
-    """``other − base`` over the seeds both have: (mean difference, its standard error, seeds);
-    ``None`` under two common seeds."""
-    a = dict(zip(base.seeds, base.errors, strict=True))
-    b = dict(zip(other.seeds, other.errors, strict=True))
-    common = sorted(set(a) & set(b))
-    if len(common) < 2:
+def paired_by_seed(
+    base: dict[int, float], other: dict[int, float]
+) -> tuple[float, float, int] | None:
+    """``other − base`` over the seeds both have: (mean difference, its standard error,
+    seeds); the standard error is NaN for one seed, and ``None`` for none."""
+    common = sorted(set(base) & set(other))
+    if not common:
         return None
-    diff = [b[s] - a[s] for s in common]
-    return statistics.fmean(diff), statistics.stdev(diff) / math.sqrt(len(diff)), len(common)
+    diff = [other[s] - base[s] for s in common]
+    se = statistics.stdev(diff) / math.sqrt(len(diff)) if len(diff) > 1 else math.nan
+    return statistics.fmean(diff), se, len(common)
+
+
+def paired_difference(base: CellStats, other: CellStats) -> tuple[float, float, int] | None:
+    """:func:`paired_by_seed` of two cells' primary errors; ``None`` under two common seeds."""
+    p = paired_by_seed(
+        dict(zip(base.seeds, base.errors, strict=True)),
+        dict(zip(other.seeds, other.errors, strict=True)),
+    )
+    return p if p is not None and p[2] >= 2 else None
 
 
 def seed_text(seeds: Sequence[int]) -> str:
