@@ -237,6 +237,24 @@ impl OccupancyGrid {
         self.tiles[slot].as_deref()
     }
 
+    /// The occupancy bits of the `width` cells `ix0 .. ix0 + width` of row `iy` (bit 0 is
+    /// cell `ix0`), read from the bitmaps of the one or two tiles the run crosses; a tile
+    /// never written contributes zeros. `width` is at most [`TILE_SIDE`].
+    #[inline]
+    pub fn occupied_bits(&self, ix0: i32, iy: i32, width: i32) -> u64 {
+        debug_assert!((1..=TILE_SIDE).contains(&width));
+        let row_of = |ix: i32| -> u64 {
+            self.tile(ix, iy)
+                .map_or(0, |t| t.occupied[(iy & TILE_MASK) as usize] as u64)
+        };
+        let low = ix0 & TILE_MASK;
+        let mut bits = row_of(ix0) >> low;
+        if low + width > TILE_SIDE {
+            bits |= row_of(ix0 + width - 1) << (TILE_SIDE - low);
+        }
+        bits & ((1u64 << width) - 1)
+    }
+
     /// The tile rectangle `(tx0, ty0, width, height)` that [`ensure_covers`](Self::ensure_covers)
     /// would make to cover `rect`, or `None` when the current one already does. Computed in
     /// `i64`, so even a rectangle the grid could never hold gives an answer.

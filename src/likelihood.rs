@@ -9,13 +9,13 @@
 //! - log-likelihood `ℓ = Σ −min(d, d_max)²/σ_l` (unmatched beams count as `d_max`).
 //!
 //! The inner loop has no transcendental function: `exp` comes from a table over `d²`, and the
-//! pose's `sin`/`cos` is computed once per evaluated pose. When both windows lie in one tile
-//! and the grid's occupancy threshold is the model's, the window's occupied cells and the
-//! free-cell check come from the tile's occupancy bitmap ([`crate::grid`]) with a few bit
-//! operations per row, and only the cells that pass are read; the result is the same as
-//! reading every cell.
+//! pose's `sin`/`cos` is computed once per evaluated pose. When the grid's occupancy threshold
+//! is the model's, the window's occupied cells and the free-cell check come from the tiles'
+//! occupancy bitmaps ([`crate::grid`]) with a few bit operations per row (from one tile when
+//! both windows lie in it, else from the one or two tiles each row crosses), and only the cells
+//! that pass are read; the result is the same as reading every cell.
 
-use crate::grid::{window_in_one_tile, Cell, OccupancyGrid, OccupancyRow, Tile};
+use crate::grid::{window_in_one_tile, Cell, OccupancyGrid, OccupancyRow, Tile, TILE_SIDE};
 use crate::laser::PreparedScan;
 use crate::pose::Pose2;
 
@@ -106,13 +106,12 @@ impl BeamModel {
         // The free window is the hit window moved by `shift` (at most a cell each way, as the
         // free point lies one resolution step from the endpoint), so a margin of k + 1 around
         // the hit cell holds both.
-        if shift.0.abs() <= 1
-            && shift.1.abs() <= 1
-            && grid.occ_threshold() == self.params.occ_threshold
-            && window_in_one_tile(hx, hy, k + 1)
-        {
-            let tile = grid.tile(hx, hy)?;
-            return self.search_bitmap(tile, e, (hx, hy), shift);
+        if grid.occ_threshold() == self.params.occ_threshold && 2 * k < TILE_SIDE {
+            if shift.0.abs() <= 1 && shift.1.abs() <= 1 && window_in_one_tile(hx, hy, k + 1) {
+                let tile = grid.tile(hx, hy)?;
+                return self.search_bitmap(tile, e, (hx, hy), shift);
+            }
+            return self.search_bitmap_across_tiles(grid, e, (hx, hy), (fx, fy));
         }
         if window_in_one_tile(hx, hy, k) && window_in_one_tile(fx, fy, k) {
             // Fast path: two tile look-ups for the whole window.
@@ -173,6 +172,42 @@ impl BeamModel {
                 let dx = valid.trailing_zeros() as i32 - k;
                 valid &= valid - 1;
                 let d2 = self.mean_hit_d2(tile.cell(hx + dx, hy + dy), hx + dx, hy + dy, e);
+                if d2 < best {
+                    best = d2;
+                }
+            }
+        }
+        best.is_finite().then_some(best)
+    }
+
+    /// [`search_bitmap`](Self::search_bitmap) for windows that cross tile borders: each row's
+    /// bits come from the one or two tiles it crosses ([`OccupancyGrid::occupied_bits`]).
+    #[inline(always)]
+    fn search_bitmap_across_tiles(
+        &self,
+        grid: &OccupancyGrid,
+        e: (f64, f64),
+        (hx, hy): (i32, i32),
+        (fx, fy): (i32, i32),
+    ) -> Option<f64> {
+        let k = self.params.kernel;
+        let mut best = f64::INFINITY;
+        for dy in -k..=k {
+            let occupied = grid.occupied_bits(hx - k, hy + dy, 2 * k + 1);
+            if occupied == 0 {
+                continue;
+            }
+            let blocked = grid.occupied_bits(fx - k, fy + dy, 2 * k + 1);
+            let mut valid = occupied & !blocked;
+            while valid != 0 {
+                let dx = valid.trailing_zeros() as i32 - k;
+                valid &= valid - 1;
+                let (ix, iy) = (hx + dx, hy + dy);
+                // A set bit means the tile exists.
+                let Some(cell) = grid.cell(ix, iy) else {
+                    continue;
+                };
+                let d2 = self.mean_hit_d2(cell, ix, iy, e);
                 if d2 < best {
                     best = d2;
                 }
@@ -328,7 +363,8 @@ mod tests {
         // bitmap search), the other at another one (the model then reads every cell).
         let (bitmap, scan) = mapped_room(0.25);
         let (cells, _) = mapped_room(0.3);
-        for kernel in [0, 1, 2, 3] {
+        // 15: every window crosses tiles; 16: wider than a tile, so every cell is read.
+        for kernel in [0, 1, 2, 3, 15, 16] {
             let m = BeamModel::new(
                 BeamModelParams {
                     kernel,
