@@ -47,6 +47,29 @@ pub struct BeamEvaluation {
 
 const EXP_TABLE_SIZE: usize = 1024;
 
+/// Hit counts below this take `1/hits` from [`RECIPROCALS`].
+const RECIPROCAL_TABLE_SIZE: usize = 1024;
+/// `1.0 / n as f64` for `n` in `1..RECIPROCAL_TABLE_SIZE`, divided at compile time (IEEE
+/// division, so the very values the division at run time gives).
+static RECIPROCALS: [f64; RECIPROCAL_TABLE_SIZE] = {
+    let mut t = [0.0; RECIPROCAL_TABLE_SIZE];
+    let mut n = 1;
+    while n < RECIPROCAL_TABLE_SIZE {
+        t[n] = 1.0 / n as f64;
+        n += 1;
+    }
+    t
+};
+
+/// `1.0 / hits as f64`, from the table when `hits` is small.
+#[inline(always)]
+fn reciprocal(hits: u32) -> f64 {
+    match RECIPROCALS.get(hits as usize) {
+        Some(&r) if hits > 0 => r,
+        _ => 1.0 / hits as f64,
+    }
+}
+
 /// The beam-endpoint model with its precomputed `exp` table.
 #[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
 pub struct BeamModel {
@@ -89,7 +112,9 @@ impl BeamModel {
     #[inline]
     fn score_of(&self, d2: f64) -> f64 {
         let t = (d2.min(self.d2_max)) * self.table_scale;
-        let i = t as usize;
+        // `t` lies in [0, EXP_TABLE_SIZE): through i32, one truncating conversion instead of
+        // the saturating one to usize.
+        let i = t as i32 as usize;
         let f = t - i as f64;
         let a = self.exp_table[i];
         let b = self.exp_table[i + 1];
@@ -139,7 +164,7 @@ impl BeamModel {
     #[inline(always)]
     fn mean_hit_d2(&self, cell: &Cell, ix: i32, iy: i32, e: (f64, f64)) -> f64 {
         let res = self.resolution;
-        let inv_hits = 1.0 / cell.hits as f64;
+        let inv_hits = reciprocal(cell.hits);
         let mx = ix as f64 * res + 0.5 * res + cell.sum_dx as f64 * inv_hits;
         let my = iy as f64 * res + 0.5 * res + cell.sum_dy as f64 * inv_hits;
         (mx - e.0) * (mx - e.0) + (my - e.1) * (my - e.1)
@@ -172,9 +197,7 @@ impl BeamModel {
                 let dx = valid.trailing_zeros() as i32 - k;
                 valid &= valid - 1;
                 let d2 = self.mean_hit_d2(tile.cell(hx + dx, hy + dy), hx + dx, hy + dy, e);
-                if d2 < best {
-                    best = d2;
-                }
+                best = best.min(d2);
             }
         }
         best.is_finite().then_some(best)
@@ -207,10 +230,7 @@ impl BeamModel {
                 let Some(cell) = grid.cell(ix, iy) else {
                     continue;
                 };
-                let d2 = self.mean_hit_d2(cell, ix, iy, e);
-                if d2 < best {
-                    best = d2;
-                }
+                best = best.min(self.mean_hit_d2(cell, ix, iy, e));
             }
         }
         best.is_finite().then_some(best)
@@ -239,10 +259,7 @@ impl BeamModel {
                 if free_cell(fx + dx, fy + dy).is_some_and(|c| c.is_occupied(thr)) {
                     continue;
                 }
-                let d2 = self.mean_hit_d2(cell, hx + dx, hy + dy, e);
-                if d2 < best {
-                    best = d2;
-                }
+                best = best.min(self.mean_hit_d2(cell, hx + dx, hy + dy, e));
             }
         }
         best.is_finite().then_some(best)
@@ -304,6 +321,14 @@ mod tests {
             },
             0.05,
         )
+    }
+
+    #[test]
+    fn reciprocal_is_the_division() {
+        for n in 0..3 * RECIPROCAL_TABLE_SIZE as u32 {
+            assert_eq!(reciprocal(n).to_bits(), (1.0 / n as f64).to_bits(), "{n}");
+        }
+        assert_eq!(reciprocal(u32::MAX), 1.0 / u32::MAX as f64);
     }
 
     #[test]
