@@ -7,12 +7,12 @@ to a few degrees while the robot turns. :attr:`SlamConfig.scan_latency
 <fusion_slam.SlamConfig.scan_latency>` makes the filter use the odometry at ``t − latency``.
 
 :func:`estimate_scan_latency` finds the latency without ground truth. It runs a cheap
-scan-matching pass (``gmapping`` with one particle), takes the heading change between
-consecutive processed scans as the scans measure it, and compares it with the odometry's
-heading change between ``t₁ − L`` and ``t₂ − L`` for candidate lags ``L``. The lag with the
-smallest disagreement is the estimate. The scan matcher starts from the odometry, so a pass
-run with a wrong latency pulls the estimate towards that latency; a second pass, run with the
-first estimate, removes most of that pull.
+scan-matching pass (``gmapping`` with one particle, no loop closure), takes the heading change
+between consecutive processed scans as the scans measure it, and compares it with the
+odometry's heading change between ``t₁ − L`` and ``t₂ − L`` for candidate lags ``L``. The lag
+with the smallest disagreement is the estimate. The scan matcher starts from the odometry, so
+a pass run with a wrong latency pulls the estimate towards that latency; a second pass, run
+with the first estimate, removes most of that pull.
 
 A wrong latency makes a map worse than none (issue 17: 0.13 s estimated on a log whose
 laser was not late doubled its error), so an estimate is used only when the log shows it
@@ -122,8 +122,11 @@ def estimate_scan_latency(
         raise ValueError(f"resolution must be in (0, max_latency], got {resolution}")
     if passes < 1:
         raise ValueError(f"passes must be >= 1, got {passes}")
+    # The pass needs only consecutive matched headings: loop closure would take 6-7 times
+    # the pass's own time there (intel 7.4 s against 1.0 s) and moves the estimate by less
+    # than 0.1 ms (aces: 0.08700 against 0.08698 s).
     base = (config or SlamConfig()).replace(
-        method="gmapping", particles=1, threads=1, seed=0, scan_latency=0.0
+        method="gmapping", particles=1, threads=1, seed=0, scan_latency=0.0, loop_closure=False
     )
     stamps = monotone_stamps([s.stamp for s in scans])
     odom = np.array([s.odom for s in scans], dtype=np.float64).reshape(-1, 3)
