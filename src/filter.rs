@@ -339,13 +339,19 @@ impl SlamFilter {
         self.travel_since_update = if process { (0.0, 0.0) } else { travel };
         self.steps.push(StepRecord { stamp, odom });
         if let Some((scan, outcomes)) = work {
-            match outcomes {
-                None => self.first_scan(&scan, index),
-                Some(outcomes) => self.update(&scan, outcomes, index),
-            }
+            let integrate = match outcomes {
+                None => {
+                    self.first_scan(&scan, index);
+                    false
+                }
+                Some(outcomes) => {
+                    self.update(&scan, outcomes, index);
+                    true
+                }
+            };
             self.last_processed = Some((odom, stamp));
             self.processed_count += 1;
-            self.close_loops(scan, index, stamp);
+            self.integrate_and_close_loops(scan, index, stamp, integrate);
         }
         let weights = self.weights();
         if !process {
@@ -382,28 +388,42 @@ impl SlamFilter {
         };
     }
 
-    /// Hands the processed scan to the loop closer; applies the correction it returns.
-    fn close_loops(&mut self, scan: PreparedScan, index: usize, stamp: f64) {
-        let Some(mut closer) = self.loop_closer.take() else {
+    /// Writes the processed scan into every particle's map (when `integrate`) and hands it to
+    /// the loop closer, both at once: the closer reads none of the particles' maps, so the
+    /// result is the same as one after the other. Then applies the correction the closer
+    /// returns.
+    fn integrate_and_close_loops(
+        &mut self,
+        scan: PreparedScan,
+        index: usize,
+        stamp: f64,
+        integrate: bool,
+    ) {
+        let mut closer = self.loop_closer.take();
+        let recent = closer
+            .as_mut()
+            .map(|c| self.add_loop_node(c, scan.clone(), index, stamp));
+        let offset = self.laser.offset;
+        let particles = &mut self.particles;
+        let (_, correction) = self.pool.install(|| {
+            rayon::join(
+                || {
+                    if integrate {
+                        particles.par_iter_mut().for_each(|p| {
+                            integrate_scan(&mut p.grid, &scan, &p.pose.compose(&offset))
+                        });
+                    }
+                },
+                || match (closer.as_mut(), recent) {
+                    (Some(c), Some(recent)) => c.after_step(&recent),
+                    _ => None,
+                },
+            )
+        });
+        let Some(closer) = closer else {
             return;
         };
-        let best = self.best_index();
-        let node = Node {
-            step: index,
-            stamp,
-            scan,
-            laser_offset: self.laser.offset,
-            travel_m: 0.0,
-        };
-        closer.add_node(node, &self.particles[best].pose);
-        let mut recent: Vec<Pose2> = self.particles[best]
-            .path
-            .iter()
-            .take(closer.recent_len())
-            .map(|(_, pose)| pose)
-            .collect();
-        recent.reverse();
-        if let Some(poses) = closer.after_step(&recent) {
+        if let Some(poses) = correction {
             let grid = closer.map_at(&poses);
             let mut path = ParticlePath::default();
             for (step, pose) in closer.node_steps().zip(&poses) {
@@ -422,6 +442,34 @@ impl SlamFilter {
         self.diagnostics.loop_closures = counts.accepted;
         self.diagnostics.loop_rejections = counts.rejected;
         self.loop_closer = Some(closer);
+    }
+
+    /// Adds the processed scan to `closer` as a node at the best particle's pose; returns the
+    /// best particle's recent poses (oldest first) that the closer's step takes.
+    fn add_loop_node(
+        &self,
+        closer: &mut LoopCloser,
+        scan: PreparedScan,
+        index: usize,
+        stamp: f64,
+    ) -> Vec<Pose2> {
+        let best = self.best_index();
+        let node = Node {
+            step: index,
+            stamp,
+            scan,
+            laser_offset: self.laser.offset,
+            travel_m: 0.0,
+        };
+        closer.add_node(node, &self.particles[best].pose);
+        let mut recent: Vec<Pose2> = self.particles[best]
+            .path
+            .iter()
+            .take(closer.recent_len())
+            .map(|(_, pose)| pose)
+            .collect();
+        recent.reverse();
+        recent
     }
 
     /// The loop closures accepted so far, oldest first (none without `loop_closure`).
@@ -497,13 +545,9 @@ impl SlamFilter {
             proposal_n_eff: outcomes.iter().map(|o| o.proposal_n_eff).sum::<f64>() / n as f64,
             ..StepDiagnostics::default()
         };
-        let offset = self.laser.offset;
-        self.pool.install(|| {
-            self.particles.par_iter_mut().for_each(|p| {
-                integrate_scan(&mut p.grid, scan, &p.pose.compose(&offset));
-                p.path.push(index, p.pose);
-            })
-        });
+        for p in &mut self.particles {
+            p.path.push(index, p.pose);
+        }
     }
 
     /// `(stamp, pose)` of every step for the best particle's path, interpolated between the
