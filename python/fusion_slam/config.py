@@ -91,8 +91,9 @@ class SlamConfig:
     """Beyond the paper: where the scan's surface normals constrain one direction only ``ρ``
     times as much as the other (a corridor), the match's move along the weak direction is
     scaled by ``ρ²/(ρ² + degenerate_ratio²)``, keeping the odometry there. 0 is the paper's
-    matcher (docs/ALGORITHM_NOTES.md, "Degenerate scans"; measured on office_ring and aces in
-    docs/BENCHMARKS.md, not yet a default)."""
+    matcher (docs/ALGORITHM_NOTES.md, "Degenerate scans"). 1.0 improves the simulator's
+    loop worlds but makes intel worse (0.0283 against 0.0256 m over 24 seeds), so it is not
+    a default (docs/BENCHMARKS.md, "The simulator's loop worlds")."""
 
     alpha1: float = 0.01
     """Odometry model: rotation noise from rotation, rad²/rad² [(stt/2)²]."""
