@@ -229,13 +229,27 @@ def office_ring() -> dict:
     shapes += wall("outer_e", (W, 0), (W, H))
     # Corridor walls with doors (offset from the wall's start, width).
     shapes += wall(
-        "ring_s_out", (a, a), (W - a, a), doors=[(4.0, 0.9), (11.5, 0.9), (17.0, 1.6), (29.0, 0.9), (37.5, 0.9)]
+        "ring_s_out",
+        (a, a),
+        (W - a, a),
+        doors=[(4.0, 0.9), (11.5, 0.9), (17.0, 1.6), (29.0, 0.9), (37.5, 0.9)],
     )
-    shapes += wall("ring_n_out", (a, H - a), (W - a, H - a), doors=[(6.5, 0.9), (15.0, 0.9), (27.5, 1.6), (36.0, 0.9)])
+    shapes += wall(
+        "ring_n_out",
+        (a, H - a),
+        (W - a, H - a),
+        doors=[(6.5, 0.9), (15.0, 0.9), (27.5, 1.6), (36.0, 0.9)],
+    )
     shapes += wall("ring_w_out", (a, a), (a, H - a), doors=[(7.0, 0.9), (16.5, 0.9)])
-    shapes += wall("ring_e_out", (W - a, a), (W - a, H - a), doors=[(5.0, 0.9), (13.0, 1.6), (20.0, 0.9)])
-    shapes += wall("ring_s_in", (b, b), (W - b, b), doors=[(6.0, 0.9), (14.0, 0.9), (25.5, 0.9), (33.0, 1.6)])
-    shapes += wall("ring_n_in", (b, H - b), (W - b, H - b), doors=[(3.0, 0.9), (19.0, 0.9), (31.5, 0.9)])
+    shapes += wall(
+        "ring_e_out", (W - a, a), (W - a, H - a), doors=[(5.0, 0.9), (13.0, 1.6), (20.0, 0.9)]
+    )
+    shapes += wall(
+        "ring_s_in", (b, b), (W - b, b), doors=[(6.0, 0.9), (14.0, 0.9), (25.5, 0.9), (33.0, 1.6)]
+    )
+    shapes += wall(
+        "ring_n_in", (b, H - b), (W - b, H - b), doors=[(3.0, 0.9), (19.0, 0.9), (31.5, 0.9)]
+    )
     shapes += wall("ring_w_in", (b, b), (b, H - b), doors=[(5.5, 0.9), (13.0, 0.9)])
     shapes += wall("ring_e_in", (W - b, b), (W - b, H - b), doors=[(9.5, 0.9), (16.0, 0.9)])
     # Office dividers outside the ring, uneven widths.
