@@ -167,6 +167,11 @@ impl LoopCloser {
         let last_travel = self.nodes.last().map_or(0.0, |n| n.travel_m);
         node.travel_m = last_travel + self.last_pose.map_or(0.0, |p| p.distance(pose));
         self.last_pose = Some(*pose);
+        // Only the newest node's scan is matched with the filter's matcher (the refinement of
+        // its own closure); the older ones serve the submaps, which take hits and free rays.
+        if let Some(previous) = self.nodes.last_mut() {
+            previous.scan.likelihood_beams = Vec::new();
+        }
         self.nodes.push(node);
     }
 

@@ -13,7 +13,8 @@ pub struct Node {
     pub step: usize,
     /// Its stamp, seconds.
     pub stamp: f64,
-    /// The scan as the filter prepared it (laser frame).
+    /// The scan as the filter prepared it (laser frame); once a newer node is added, without
+    /// its likelihood beams, which only the newest node's refinement reads.
     pub scan: PreparedScan,
     /// The laser's mount on the robot at that step.
     pub laser_offset: Pose2,
