@@ -500,6 +500,9 @@ impl SlamFilter {
         })
     }
 
+    /// Takes the proposals: the particles' poses and weights, the resampling, the diagnostics
+    /// and the paths. The scan is written into the maps after it, by
+    /// [`integrate_and_close_loops`](Self::integrate_and_close_loops).
     fn update(&mut self, scan: &PreparedScan, outcomes: Vec<ProposalOutcome>, index: usize) {
         let seed = self.config.seed;
         let step_key = self.processed_count;
