@@ -13,6 +13,8 @@
 //! the whole window at the grid's resolution (cells and the angular step), as a brute-force
 //! search would find it.
 
+use rayon::prelude::*;
+
 use crate::pose::Pose2;
 
 /// A dense grid of hit likelihoods in [0, 1] around a submap, and its max-pooled pyramid.
@@ -99,31 +101,29 @@ impl LookupGrid {
         for h in 1..=depth {
             let half = 1usize << (h - 1);
             // max over [x, x + 2^h) from two blocks of 2^(h-1) at x and x + 2^(h-1)
+            // Row by row, in parallel on the caller's rayon pool (each row is computed alone,
+            // so the result does not depend on the threads).
             let mut rows = vec![0f32; width * height];
-            for y in 0..height {
-                for x in 0..width {
-                    let a = below[y * width + x];
-                    let b = if x + half < width {
-                        below[y * width + x + half]
-                    } else {
-                        0.0
-                    };
-                    rows[y * width + x] = a.max(b);
+            rows.par_chunks_mut(width).enumerate().for_each(|(y, out)| {
+                let row = &below[y * width..(y + 1) * width];
+                for (x, o) in out.iter_mut().enumerate() {
+                    let b = if x + half < width { row[x + half] } else { 0.0 };
+                    *o = row[x].max(b);
                 }
-            }
+            });
             let mut level = vec![0f32; width * height];
-            for y in 0..height {
-                for x in 0..width {
-                    let a = rows[y * width + x];
-                    let b = if y + half < height {
-                        rows[(y + half) * width + x]
-                    } else {
-                        0.0
-                    };
-                    level[y * width + x] = a.max(b);
-                }
-            }
-            upper.push(level.iter().map(|&v| quantised_up(v)).collect());
+            level
+                .par_chunks_mut(width)
+                .enumerate()
+                .for_each(|(y, out)| {
+                    let a = &rows[y * width..(y + 1) * width];
+                    let b = (y + half < height)
+                        .then(|| &rows[(y + half) * width..(y + half + 1) * width]);
+                    for (x, o) in out.iter_mut().enumerate() {
+                        *o = a[x].max(b.map_or(0.0, |b| b[x]));
+                    }
+                });
+            upper.push(level.par_iter().map(|&v| quantised_up(v)).collect());
             below = level;
         }
         Self {
