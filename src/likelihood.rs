@@ -185,22 +185,13 @@ impl BeamModel {
         let width: OccupancyRow = (1 << (2 * k + 1)) - 1;
         // Bit 0 of a shifted row is window column −k.
         let low = (hx - k) & (OccupancyRow::BITS as i32 - 1);
-        let mut best = f64::INFINITY;
-        for dy in -k..=k {
-            let occupied = (tile.occupied_row(hy + dy) >> low) & width;
-            if occupied == 0 {
-                continue;
-            }
-            let blocked = (tile.occupied_row(hy + dy + sy) >> (low + sx)) & width;
-            let mut valid = occupied & !blocked;
-            while valid != 0 {
-                let dx = valid.trailing_zeros() as i32 - k;
-                valid &= valid - 1;
-                let d2 = self.mean_hit_d2(tile.cell(hx + dx, hy + dy), hx + dx, hy + dy, e);
-                best = best.min(d2);
-            }
-        }
-        best.is_finite().then_some(best)
+        self.search_rows(
+            e,
+            (hx, hy),
+            |dy| ((tile.occupied_row(hy + dy) >> low) & width) as u64,
+            |dy| ((tile.occupied_row(hy + dy + sy) >> (low + sx)) & width) as u64,
+            |ix, iy| Some(tile.cell(ix, iy)),
+        )
     }
 
     /// [`search_bitmap`](Self::search_bitmap) for windows that cross tile borders: each row's
@@ -214,23 +205,44 @@ impl BeamModel {
         (fx, fy): (i32, i32),
     ) -> Option<f64> {
         let k = self.params.kernel;
+        self.search_rows(
+            e,
+            (hx, hy),
+            |dy| grid.occupied_bits(hx - k, hy + dy, 2 * k + 1),
+            |dy| grid.occupied_bits(fx - k, fy + dy, 2 * k + 1),
+            |ix, iy| grid.cell(ix, iy),
+        )
+    }
+
+    /// The bitmap searches' common loop: `occupied(dy)` gives window row `dy`'s occupied bits
+    /// and `blocked(dy)` those of its free-check row (bit 0: window column −k), read only
+    /// where the row has an occupied cell; `cell` reads a cell whose bit is set. The closest
+    /// mean hit point among the cells occupied and not blocked.
+    #[inline(always)]
+    fn search_rows<'a>(
+        &self,
+        e: (f64, f64),
+        (hx, hy): (i32, i32),
+        occupied: impl Fn(i32) -> u64,
+        blocked: impl Fn(i32) -> u64,
+        cell: impl Fn(i32, i32) -> Option<&'a Cell>,
+    ) -> Option<f64> {
+        let k = self.params.kernel;
         let mut best = f64::INFINITY;
         for dy in -k..=k {
-            let occupied = grid.occupied_bits(hx - k, hy + dy, 2 * k + 1);
+            let occupied = occupied(dy);
             if occupied == 0 {
                 continue;
             }
-            let blocked = grid.occupied_bits(fx - k, fy + dy, 2 * k + 1);
-            let mut valid = occupied & !blocked;
+            let mut valid = occupied & !blocked(dy);
             while valid != 0 {
                 let dx = valid.trailing_zeros() as i32 - k;
                 valid &= valid - 1;
                 let (ix, iy) = (hx + dx, hy + dy);
                 // A set bit means the tile exists.
-                let Some(cell) = grid.cell(ix, iy) else {
-                    continue;
-                };
-                best = best.min(self.mean_hit_d2(cell, ix, iy, e));
+                if let Some(c) = cell(ix, iy) {
+                    best = best.min(self.mean_hit_d2(c, ix, iy, e));
+                }
             }
         }
         best.is_finite().then_some(best)
